@@ -1,0 +1,1 @@
+"""ROS-free numerical core: imports numpy, scipy, open3d and pybullet only."""

@@ -1,0 +1,273 @@
+"""PointCloud: the planner's input, validated once at the boundary.
+
+Every cloud is in one frame (``frame_id``); points are metres, normals are unit vectors that
+point out of the object (towards the sensor for a single view).
+"""
+from __future__ import annotations
+
+import logging
+import os
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+_log = logging.getLogger(__name__)
+
+#: A cloud whose largest bounding-box side is outside this range cannot be an object a Barrett
+#: hand grasps (metres).
+MIN_OBJECT_EXTENT = 0.01
+MAX_OBJECT_EXTENT = 2.0
+
+POINT_CLOUD_SUFFIXES = ('.ply', '.pcd', '.xyz', '.xyzn', '.xyzrgb', '.pts')
+MESH_SUFFIXES = ('.obj', '.stl', '.off', '.gltf', '.glb')
+
+
+def _as_points(points, name: str) -> np.ndarray:
+    array = np.asarray(points, dtype=float)
+    if array.ndim != 2 or array.shape[1] != 3:
+        raise ValueError(f'{name} must have shape (N, 3), got {array.shape}')
+    if array.shape[0] == 0:
+        raise ValueError(f'{name} is empty: the cloud has no points')
+    if not np.all(np.isfinite(array)):
+        bad = int(np.count_nonzero(~np.all(np.isfinite(array), axis=1)))
+        raise ValueError(f'{name} has {bad} non-finite rows (NaN or Inf); remove them first')
+    return np.ascontiguousarray(array)
+
+
+@dataclass(frozen=True, eq=False)
+class PointCloud:
+    """An object's point cloud in one frame.
+
+    Parameters
+    ----------
+    points : array-like, shape (N, 3)
+        Positions in metres, in ``frame_id``.
+    normals : array-like, shape (N, 3), optional
+        Unit surface normals pointing out of the object. Rows are normalised on construction.
+    viewpoint : array-like, shape (3,), optional
+        The sensor origin in ``frame_id`` for a single view, used to orient normals.
+    frame_id : str
+        Name of the frame the coordinates are given in.
+
+    Raises
+    ------
+    ValueError
+        For an empty cloud, a wrong shape, non-finite values, zero-length normals, or an extent
+        outside [MIN_OBJECT_EXTENT, MAX_OBJECT_EXTENT].
+    """
+
+    points: np.ndarray
+    normals: np.ndarray | None = None
+    viewpoint: np.ndarray | None = None
+    frame_id: str = 'object'
+
+    def __post_init__(self):
+        points = _as_points(self.points, 'points')
+        extent = float(np.max(points.max(axis=0) - points.min(axis=0)))
+        if not MIN_OBJECT_EXTENT <= extent <= MAX_OBJECT_EXTENT:
+            raise ValueError(
+                f'cloud extent {extent:.4g} m is outside [{MIN_OBJECT_EXTENT}, '
+                f'{MAX_OBJECT_EXTENT}] m: not an object a Barrett hand can grasp '
+                '(are the units metres?)')
+        object.__setattr__(self, 'points', points)
+        if self.normals is not None:
+            normals = _as_points(self.normals, 'normals')
+            if normals.shape != points.shape:
+                raise ValueError(
+                    f'normals shape {normals.shape} does not match points shape {points.shape}')
+            length = np.linalg.norm(normals, axis=1)
+            if np.any(length < 1e-9):
+                raise ValueError(f'{int(np.sum(length < 1e-9))} normals have zero length')
+            object.__setattr__(self, 'normals', normals / length[:, None])
+        if self.viewpoint is not None:
+            viewpoint = np.asarray(self.viewpoint, dtype=float).reshape(-1)
+            if viewpoint.shape != (3,) or not np.all(np.isfinite(viewpoint)):
+                raise ValueError(f'viewpoint must be 3 finite numbers, got {self.viewpoint!r}')
+            object.__setattr__(self, 'viewpoint', viewpoint)
+        if not isinstance(self.frame_id, str):
+            raise ValueError(f'frame_id must be a string, got {type(self.frame_id).__name__}')
+
+    def __len__(self) -> int:
+        return self.points.shape[0]
+
+    @property
+    def has_normals(self) -> bool:
+        return self.normals is not None
+
+    @property
+    def centroid(self) -> np.ndarray:
+        """The centre of mass the method assumes: the mean of the points, shape (3,)."""
+        return self.points.mean(axis=0)
+
+    @property
+    def extent(self) -> np.ndarray:
+        """Axis-aligned bounding-box side lengths in metres, shape (3,)."""
+        return self.points.max(axis=0) - self.points.min(axis=0)
+
+    def with_normals(self, normals) -> PointCloud:
+        return replace(self, normals=normals)
+
+    def subset(self, index) -> PointCloud:
+        """The cloud restricted to ``index`` (boolean mask or integer indices)."""
+        normals = None if self.normals is None else self.normals[index]
+        return replace(self, points=self.points[index], normals=normals)
+
+
+def to_open3d(cloud: PointCloud):
+    """An ``open3d.geometry.PointCloud`` with the same points (and normals)."""
+    import open3d as o3d
+    o3d_cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(cloud.points))
+    if cloud.normals is not None:
+        o3d_cloud.normals = o3d.utility.Vector3dVector(cloud.normals)
+    return o3d_cloud
+
+
+def estimate_normals(cloud: PointCloud, radius: float, max_neighbours: int = 30) -> PointCloud:
+    """Estimate unit normals by local plane fits (open3d) and orient them.
+
+    Parameters
+    ----------
+    cloud : PointCloud
+        The cloud; existing normals are replaced.
+    radius : float
+        Neighbourhood radius in metres; tie it to the fingertip size (the planner uses half the
+        fingertip radius) so the normal describes what a pad would touch.
+    max_neighbours : int
+        Upper bound on the neighbours of one fit.
+
+    Returns
+    -------
+    PointCloud
+        With normals pointing towards ``cloud.viewpoint`` when it is known (a single view),
+        otherwise made consistent over the surface (open3d's tangent-plane propagation) and
+        turned outward (away from the centroid for the majority of points).
+    """
+    import open3d as o3d
+    if not radius > 0:
+        raise ValueError(f'normal estimation radius must be positive, got {radius}')
+    o3d_cloud = to_open3d(replace(cloud, normals=None))
+    o3d_cloud.estimate_normals(
+        o3d.geometry.KDTreeSearchParamHybrid(radius=float(radius), max_nn=int(max_neighbours)))
+    if cloud.viewpoint is not None:
+        o3d_cloud.orient_normals_towards_camera_location(cloud.viewpoint)
+        normals = np.asarray(o3d_cloud.normals)
+    else:
+        try:
+            o3d_cloud.orient_normals_consistent_tangent_plane(min(15, len(cloud) - 1))
+        except RuntimeError:
+            # qhull cannot triangulate a flat (or otherwise degenerate) cloud: there the
+            # cloud's own least-variance axis is the consistent choice.
+            _, _, axes = np.linalg.svd(cloud.points - cloud.centroid, full_matrices=False)
+            o3d_cloud.orient_normals_to_align_with_direction(axes[-1])
+        normals = np.asarray(o3d_cloud.normals)
+        outward = np.einsum('ij,ij->i', normals, cloud.points - cloud.centroid)
+        if np.count_nonzero(outward > 0) < np.count_nonzero(outward < 0):
+            normals = -normals
+    # A degenerate neighbourhood (an isolated point) gives a zero normal: fall back to the
+    # direction away from the centroid so every row stays a unit vector.
+    length = np.linalg.norm(normals, axis=1)
+    degenerate = length < 1e-9
+    if np.any(degenerate):
+        away = cloud.points[degenerate] - cloud.centroid
+        away[np.linalg.norm(away, axis=1) < 1e-12] = (0.0, 0.0, 1.0)
+        normals[degenerate] = away
+    return cloud.with_normals(normals)
+
+
+def voxel_downsample(cloud: PointCloud, voxel: float) -> PointCloud:
+    """One point per occupied voxel (and, with normals, per side of the surface): the point
+    closest to the voxel's mean.
+
+    Keeping a real point (not the mean) keeps points on the surface and keeps their normals.
+    With normals, a voxel's points whose normals face away from the normal of the voxel's
+    first point form a second group, so the two faces of a part thinner than a voxel (a
+    plate, a mug's wall) both survive.
+
+    Parameters
+    ----------
+    cloud : PointCloud
+    voxel : float
+        Voxel side in metres.
+    """
+    if not voxel > 0:
+        raise ValueError(f'voxel size must be positive, got {voxel}')
+    keys = np.floor((cloud.points - cloud.points.min(axis=0)) / voxel).astype(np.int64)
+    if cloud.normals is not None:
+        _, first_in_voxel, voxel_of = np.unique(keys, axis=0, return_index=True,
+                                                return_inverse=True)
+        reference = cloud.normals[first_in_voxel][voxel_of.reshape(-1)]
+        back = np.einsum('ij,ij->i', cloud.normals, reference) < 0
+        keys = np.column_stack([voxel_of.reshape(-1), back])
+    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    means = np.zeros((counts.size, 3))
+    np.add.at(means, inverse, cloud.points)
+    means /= counts[:, None]
+    distance = np.linalg.norm(cloud.points - means[inverse], axis=1)
+    order = np.lexsort((distance, inverse))
+    first = np.ones(order.size, dtype=bool)
+    first[1:] = inverse[order][1:] != inverse[order][:-1]
+    return cloud.subset(np.sort(order[first]))
+
+
+def load_cloud(path, *, mesh_samples: int = 30000, rng: np.random.Generator | None = None,
+               frame_id: str = 'object') -> PointCloud:
+    """Load a point cloud file, or a mesh file sampled to a cloud.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ``.ply`` (points, or a mesh when it has faces), ``.pcd``, ``.xyz``, ``.xyzn``,
+        ``.pts``; or a mesh ``.obj``, ``.stl``, ``.off``, ``.gltf``, ``.glb``.
+    mesh_samples : int
+        Points sampled uniformly over a mesh's surface (with the face normals).
+    rng : numpy.random.Generator, optional
+        For sampling a mesh; a fresh generator when omitted.
+    frame_id : str
+        The frame the file's coordinates are in.
+
+    Raises
+    ------
+    FileNotFoundError
+        When the file does not exist.
+    ValueError
+        For an unknown suffix, a file open3d cannot read, or a cloud that fails validation.
+    """
+    import open3d as o3d
+
+    from fingertip_grasp_ros.core.mesh import load_mesh, sample_surface
+
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise FileNotFoundError(f'no such file: {path}')
+    suffix = os.path.splitext(path)[1].lower()
+    if suffix not in POINT_CLOUD_SUFFIXES + MESH_SUFFIXES:
+        raise ValueError(
+            f'{path}: unknown file type {suffix!r}; expected one of '
+            f'{", ".join(POINT_CLOUD_SUFFIXES + MESH_SUFFIXES)}')
+    if suffix in MESH_SUFFIXES or (suffix == '.ply' and _ply_has_faces(path)):
+        mesh = load_mesh(path)
+        points, normals = sample_surface(mesh, mesh_samples, rng=rng)
+        return PointCloud(points, normals, frame_id=frame_id)
+    o3d_cloud = o3d.io.read_point_cloud(path, format='xyzn' if suffix == '.xyzn' else 'auto')
+    points = np.asarray(o3d_cloud.points)
+    if points.shape[0] == 0:
+        raise ValueError(f'{path}: no points could be read')
+    normals = np.asarray(o3d_cloud.normals) if o3d_cloud.has_normals() else None
+    if normals is not None and np.any(np.linalg.norm(normals, axis=1) < 1e-9):
+        _log.warning('%s: some normals are zero; ignoring the file\'s normals', path)
+        normals = None
+    try:
+        return PointCloud(points, normals, frame_id=frame_id)
+    except ValueError as error:
+        raise ValueError(f'{path}: {error}') from None
+
+
+def _ply_has_faces(path: str) -> bool:
+    with open(path, 'rb') as ply:
+        header = ply.read(4096).split(b'end_header')[0]
+    for line in header.splitlines():
+        fields = line.split()
+        if len(fields) == 3 and fields[0] == b'element' and fields[1] == b'face':
+            return int(fields[2]) > 0
+    return False

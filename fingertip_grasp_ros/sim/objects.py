@@ -1,0 +1,136 @@
+"""Built-in objects: meshes that pybullet_data ships, at sizes a Barrett hand can grasp.
+
+Every object comes back as a :class:`TriangleMesh` in metres, in its own frame: z up, the
+bounding-box centre at the origin.
+"""
+from __future__ import annotations
+
+import os
+import re
+import xml.etree.ElementTree as ElementTree
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet_data
+
+from fingertip_grasp_ros.core.mesh import TriangleMesh, load_mesh, make_box
+
+#: The mesh files' own "up" is y for the bunny (Stanford convention); this turns y up into z up.
+_Y_UP_TO_Z_UP = ((1.0, 0.0, 0.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0))
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """How a built-in object is made.
+
+    Parameters
+    ----------
+    description : str
+        What it is and how big, for ``fingertip-grasp objects``.
+    mesh_file : str, optional
+        Path under ``pybullet_data``; None for a generated shape.
+    urdf_file : str, optional
+        Path under ``pybullet_data`` of a URDF whose first visual mesh (with its scale and
+        origin) is used.
+    rotation : tuple of tuples, shape (3, 3)
+        Applied after the URDF transform, to put the object's up along z.
+    height : float, optional
+        Scale uniformly so the z extent is this many metres (when the file's units are not).
+    """
+
+    description: str
+    mesh_file: str | None = None
+    urdf_file: str | None = None
+    rotation: tuple = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    height: float | None = None
+    box_size: tuple | None = None
+
+
+BUILTIN_OBJECTS = {
+    'bunny': ObjectSpec('Stanford bunny, 15 cm tall (bunny.obj)', mesh_file='bunny.obj',
+                        rotation=_Y_UP_TO_Z_UP, height=0.15),
+    'mug': ObjectSpec('mug with handle, 10 cm tall (objects/mug.urdf): the paper\'s Cup',
+                      urdf_file='objects/mug.urdf'),
+    'duck': ObjectSpec('rubber duck, 8 cm long (duck_vhacd.urdf visual mesh)',
+                       urdf_file='duck_vhacd.urdf'),
+    'teddy': ObjectSpec('teddy bear, 9 cm (teddy_vhacd.urdf convex pieces)',
+                        urdf_file='teddy_vhacd.urdf'),
+    'cylinder': ObjectSpec('toy cylinder, 12 cm long (toys/cylinder.obj)',
+                           mesh_file='toys/cylinder.obj'),
+    'prism': ObjectSpec('toy triangular prism, 12 cm tall (toys/prism.obj)',
+                        mesh_file='toys/prism.obj'),
+    'milk_box': ObjectSpec('milk-carton box, 7 x 7 x 20 cm (generated)',
+                           box_size=(0.07, 0.07, 0.20)),
+}
+
+_RANDOM_URDF = re.compile(r'^random_?(\d{1,3})$')
+
+
+def object_names() -> list[str]:
+    """Names accepted by :func:`load_object`; ``random_<n>`` (0 … 999) is accepted too."""
+    return sorted(BUILTIN_OBJECTS) + ['random_<0-999>']
+
+
+def _parse_floats(text: str | None, default) -> np.ndarray:
+    return np.array([float(v) for v in text.split()]) if text else np.asarray(default, float)
+
+
+def _rpy_matrix(rpy) -> np.ndarray:
+    roll, pitch, yaw = rpy
+    cr, sr, cp, sp, cy, sy = (np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch),
+                              np.cos(yaw), np.sin(yaw))
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def mesh_from_urdf(urdf_path: str) -> TriangleMesh:
+    """The first visual mesh of a URDF, with the scale and origin the URDF gives it."""
+    root = ElementTree.parse(urdf_path).getroot()
+    visual = root.find('.//visual')
+    mesh_tag = visual.find('geometry/mesh') if visual is not None else None
+    if mesh_tag is None:
+        raise ValueError(f'{urdf_path}: no visual mesh')
+    origin = visual.find('origin')
+    xyz = _parse_floats(origin.get('xyz') if origin is not None else None, (0, 0, 0))
+    rpy = _parse_floats(origin.get('rpy') if origin is not None else None, (0, 0, 0))
+    scale = _parse_floats(mesh_tag.get('scale'), (1, 1, 1))
+    mesh = load_mesh(os.path.join(os.path.dirname(urdf_path), mesh_tag.get('filename')))
+    return mesh.transformed(_rpy_matrix(rpy), xyz, scale)
+
+
+def load_object(name: str) -> TriangleMesh:
+    """A built-in object's mesh, z up, centred, in metres.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`BUILTIN_OBJECTS`, or ``random_<n>`` for ``pybullet_data/random_urdfs``.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name, listing the known ones.
+    """
+    data = pybullet_data.getDataPath()
+    match = _RANDOM_URDF.match(name)
+    if match:
+        number = int(match.group(1))
+        urdf = os.path.join(data, 'random_urdfs', f'{number:03d}', f'{number:03d}.urdf')
+        if not os.path.isfile(urdf):
+            raise ValueError(f'no random_urdfs object number {number} (0 … 999)')
+        return mesh_from_urdf(urdf).centred()
+    if name not in BUILTIN_OBJECTS:
+        raise ValueError(f'unknown object {name!r}; known: {", ".join(object_names())}')
+    spec = BUILTIN_OBJECTS[name]
+    if spec.box_size is not None:
+        return make_box(spec.box_size)
+    if spec.urdf_file is not None:
+        mesh = mesh_from_urdf(os.path.join(data, spec.urdf_file))
+    else:
+        mesh = load_mesh(os.path.join(data, spec.mesh_file))
+    mesh = mesh.transformed(spec.rotation)
+    if spec.height is not None:
+        mesh = mesh.transformed(scale=spec.height / mesh.extent[2])
+    return mesh.centred()

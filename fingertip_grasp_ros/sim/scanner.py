@@ -1,0 +1,195 @@
+"""A virtual depth sensor: open3d ray casting against an object mesh.
+
+A view is a pinhole camera looking at the object's centre; its pixels that hit nothing are NaN
+(as a real organised depth cloud has holes). Full clouds merge several views around the object;
+a partial cloud is one view. Noise is Gaussian along each pixel's viewing ray.
+
+Frames: ``object`` is the mesh's frame; the camera's optical frame has z forward, x right and
+y down (REP 103's ``_optical`` convention).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fingertip_grasp_ros.core.cloud import PointCloud, voxel_downsample
+from fingertip_grasp_ros.core.mesh import TriangleMesh
+
+#: Default single-view direction (object frame, from the object towards the camera): in front,
+#: to the side and a little above, so the view sees two sides and the top of a box.
+DEFAULT_VIEW_DIRECTION = np.array([0.6, -0.75, 0.45])
+
+
+@dataclass(frozen=True)
+class DepthCamera:
+    """Pinhole intrinsics of a 640 x 480 depth camera with a 58 degree horizontal field of view
+    (the PrimeSense/Kinect class the paper's era used)."""
+
+    width: int = 640
+    height: int = 480
+    horizontal_fov_deg: float = 58.0
+    distance: float = 0.45
+
+    @property
+    def focal_length_px(self) -> float:
+        return 0.5 * self.width / np.tan(np.radians(self.horizontal_fov_deg) / 2)
+
+    @property
+    def principal_point_px(self):
+        return (self.width - 1) / 2.0, (self.height - 1) / 2.0
+
+    def ray_directions_optical(self) -> np.ndarray:
+        """Unit ray directions in the optical frame, shape (height, width, 3), row-major."""
+        cx, cy = self.principal_point_px
+        f = self.focal_length_px
+        u, v = np.meshgrid(np.arange(self.width), np.arange(self.height))
+        rays = np.stack([(u - cx) / f, (v - cy) / f, np.ones_like(u, dtype=float)], axis=-1)
+        return rays / np.linalg.norm(rays, axis=-1, keepdims=True)
+
+
+@dataclass(frozen=True, eq=False)
+class DepthView:
+    """One organised depth image turned into points.
+
+    Attributes
+    ----------
+    points : ndarray, shape (height, width, 3)
+        Hit points in the object frame; NaN where the ray missed.
+    normals : ndarray, shape (height, width, 3)
+        Unit surface normals facing the camera, object frame; NaN where the ray missed.
+    camera_position : ndarray, shape (3,)
+        Optical centre in the object frame.
+    camera_rotation : ndarray, shape (3, 3)
+        Columns are the optical frame's x, y, z axes in the object frame.
+    """
+
+    points: np.ndarray
+    normals: np.ndarray
+    camera_position: np.ndarray
+    camera_rotation: np.ndarray
+
+    @property
+    def valid(self) -> np.ndarray:
+        """Pixels that hit the object, shape (height, width)."""
+        return np.all(np.isfinite(self.points), axis=-1)
+
+    def points_optical(self) -> np.ndarray:
+        """The organised points in the camera's optical frame, shape (height, width, 3)."""
+        return (self.points - self.camera_position) @ self.camera_rotation
+
+    def cloud(self, frame_id: str = 'object') -> PointCloud:
+        """The valid pixels as a cloud in the object frame, the camera as its viewpoint."""
+        mask = self.valid
+        return PointCloud(self.points[mask], self.normals[mask], viewpoint=self.camera_position,
+                          frame_id=frame_id)
+
+
+def look_at_rotation(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
+    """Optical-frame axes (columns x right, y down, z forward) of a camera at ``eye`` looking at
+    ``target``, shape (3, 3)."""
+    forward = np.asarray(target, float) - np.asarray(eye, float)
+    forward /= np.linalg.norm(forward)
+    up = np.asarray(up, float)
+    if abs(forward @ up) > 0.99:  # looking straight up or down: any other up will do
+        up = np.array([0.0, 1.0, 0.0])
+    right = np.cross(forward, up)
+    right /= np.linalg.norm(right)
+    down = np.cross(forward, right)
+    return np.column_stack([right, down, forward])
+
+
+def view_directions(count: int) -> np.ndarray:
+    """``count`` unit directions spread evenly over the sphere (Fibonacci lattice), (count, 3)."""
+    k = np.arange(count) + 0.5
+    z = 1 - 2 * k / count
+    azimuth = np.pi * (1 + 5 ** 0.5) * k
+    r = np.sqrt(1 - z ** 2)
+    return np.column_stack([r * np.cos(azimuth), r * np.sin(azimuth), z])
+
+
+class VirtualDepthSensor:
+    """Ray-cast depth views of one mesh.
+
+    Parameters
+    ----------
+    mesh : TriangleMesh
+        The object, in its own frame.
+    camera : DepthCamera
+        Intrinsics and the distance from the object's centre.
+    """
+
+    def __init__(self, mesh: TriangleMesh, camera: DepthCamera = DepthCamera()):
+        import open3d as o3d
+        self.mesh = mesh
+        self.camera = camera
+        self._scene = o3d.t.geometry.RaycastingScene()
+        self._scene.add_triangles(o3d.core.Tensor(mesh.vertices.astype(np.float32)),
+                                  o3d.core.Tensor(mesh.triangles.astype(np.uint32)))
+        self._target = 0.5 * (mesh.vertices.min(axis=0) + mesh.vertices.max(axis=0))
+        self._rays_optical = camera.ray_directions_optical()
+
+    def view(self, direction=DEFAULT_VIEW_DIRECTION, noise_std: float = 0.0,
+             rng: np.random.Generator | None = None) -> DepthView:
+        """One view from ``direction`` (object frame, object towards camera).
+
+        Parameters
+        ----------
+        direction : array-like, shape (3,)
+        noise_std : float
+            Standard deviation in metres of Gaussian noise along each viewing ray.
+        rng : numpy.random.Generator, optional
+            Needed for reproducible noise.
+        """
+        import open3d as o3d
+        if noise_std < 0 or not np.isfinite(noise_std):
+            raise ValueError(f'noise_std must be a non-negative number, got {noise_std}')
+        direction = np.asarray(direction, float)
+        direction = direction / np.linalg.norm(direction)
+        eye = self._target + self.camera.distance * direction
+        rotation = look_at_rotation(eye, self._target)
+        rays_world = self._rays_optical @ rotation.T
+        origins = np.broadcast_to(eye, rays_world.shape)
+        ray_tensor = o3d.core.Tensor(np.concatenate([origins, rays_world], axis=-1)
+                                     .astype(np.float32))
+        hits = self._scene.cast_rays(ray_tensor)
+        depth = hits['t_hit'].numpy().astype(float)
+        normals = hits['primitive_normals'].numpy().astype(float)
+        missed = ~np.isfinite(depth)
+        if noise_std > 0:
+            rng = np.random.default_rng() if rng is None else rng
+            depth = depth + rng.normal(0.0, noise_std, size=depth.shape)
+        points = eye + depth[..., None] * rays_world
+        facing = np.einsum('hwk,hwk->hw', normals, rays_world)
+        normals = np.where((facing > 0)[..., None], -normals, normals)
+        points[missed] = np.nan
+        normals[missed] = np.nan
+        return DepthView(points, normals, eye, rotation)
+
+    def partial_cloud(self, direction=DEFAULT_VIEW_DIRECTION, noise_std: float = 0.0,
+                      rng: np.random.Generator | None = None, voxel: float | None = 0.002,
+                      frame_id: str = 'object') -> PointCloud:
+        """A single-view cloud, thinned to one point per ``voxel`` (None keeps every pixel)."""
+        cloud = self.view(direction, noise_std, rng).cloud(frame_id)
+        return cloud if voxel is None else voxel_downsample(cloud, voxel)
+
+    def full_cloud(self, views: int = 14, noise_std: float = 0.0,
+                   rng: np.random.Generator | None = None, voxel: float = 0.002,
+                   frame_id: str = 'object') -> PointCloud:
+        """Views from ``views`` directions around the object merged into one cloud, thinned to
+        one point per ``voxel`` metres; it has no viewpoint (the normals come from the mesh)."""
+        parts = [self.view(d, noise_std, rng).cloud(frame_id) for d in view_directions(views)]
+        merged = PointCloud(np.vstack([p.points for p in parts]),
+                            np.vstack([p.normals for p in parts]), frame_id=frame_id)
+        return voxel_downsample(merged, voxel)
+
+
+def scan_object(mesh: TriangleMesh, partial: bool = False, noise_std: float = 0.0,
+                rng: np.random.Generator | None = None, frame_id: str = 'object') -> PointCloud:
+    """The cloud the planner sees of ``mesh``: a merged full scan, or one view from
+    :data:`DEFAULT_VIEW_DIRECTION` when ``partial``, with optional noise (metres, along the
+    rays)."""
+    sensor = VirtualDepthSensor(mesh)
+    if partial:
+        return sensor.partial_cloud(noise_std=noise_std, rng=rng, frame_id=frame_id)
+    return sensor.full_cloud(noise_std=noise_std, rng=rng, frame_id=frame_id)

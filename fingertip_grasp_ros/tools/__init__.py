@@ -1,0 +1,1 @@
+"""The ``fingertip-grasp`` command line and its helpers."""
