@@ -27,6 +27,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) bench/fingertip_space_bench.py
+	$(PY) bench/reachability_bench.py
 
 clean:
 	rm -rf $(VENV) build install log $(OUT) .pytest_cache

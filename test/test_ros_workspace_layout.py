@@ -66,6 +66,7 @@ def test_install_tree_has_the_ament_layout(install_tree):
     prefix = install_tree / PACKAGE
     assert (prefix / 'share/ament_index/resource_index/packages' / PACKAGE).is_file()
     assert (prefix / 'share' / PACKAGE / 'package.xml').is_file()
+    assert (prefix / 'share' / PACKAGE / 'urdf' / 'barrett_hand.urdf').is_file()
     for executable in ('planner_node', 'fingertip-grasp'):
         assert (prefix / 'lib' / PACKAGE / executable).is_file()
 

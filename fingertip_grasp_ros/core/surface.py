@@ -1,0 +1,31 @@
+"""A triangle surface from a point cloud (open3d ball pivoting), for collision checks.
+
+Ball pivoting keeps the surface where the cloud is, so a single partial view gives an open
+sheet over what was seen instead of a closed guess at what was not.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from fingertip_grasp_ros.core.cloud import PointCloud, estimate_normals, voxel_downsample
+from fingertip_grasp_ros.core.mesh import TriangleMesh
+
+
+def reconstruct_surface(cloud: PointCloud, spacing: float = 0.003) -> TriangleMesh:
+    """Ball-pivoting surface of ``cloud`` thinned to ``spacing`` metres.
+
+    Raises
+    ------
+    ValueError
+        When no triangle could be made (too few or too scattered points).
+    """
+    import open3d as o3d
+    from fingertip_grasp_ros.core.cloud import to_open3d
+    thin = voxel_downsample(cloud, spacing)
+    if not thin.has_normals:
+        thin = estimate_normals(thin, radius=3 * spacing)
+    radii = o3d.utility.DoubleVector([1.5 * spacing, 3 * spacing, 6 * spacing])
+    mesh = o3d.geometry.TriangleMesh.create_from_point_cloud_ball_pivoting(to_open3d(thin), radii)
+    if len(mesh.triangles) == 0:
+        raise ValueError(f'could not reconstruct a surface from {len(cloud)} points')
+    return TriangleMesh(np.asarray(mesh.vertices), np.asarray(mesh.triangles))
