@@ -1,0 +1,205 @@
+"""Algorithm 1: multilevel refinement with stochastic hill climbing (paper Sec. IV-C).
+
+A grasp hypothesis is one cell per finger at one level of the hierarchy (fingers 1, 2, 3 in
+order; the three fingers share the hierarchy of the one object). Starting from a random
+hypothesis at the coarsest level below the root, each level is refined for ``max_iterations``
+steps: a random finger's cell is replaced by a random graph neighbour (sibling or cousin) and
+the move is accepted with Pr = 1 / (1 + exp((Psi(C) - Psi(C')) / T)) (Eq. 6). Then the search
+descends: the next finer hypothesis is the best combination of the current cells' children
+(extension). Two fingers never share a cell. The objective is Psi = Q + beta R (Eq. 1), with Q
+the L1 quality of the cells' representatives (inward normals = minus their outward normals)
+and R the reachability residual.
+
+T is not given by the paper; our default 0.01 is about a tenth of a typical good Q, so a move
+that loses 0.01 of Psi is still taken one time in four.
+"""
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fingertip_grasp_ros.core.hierarchy import FingertipHierarchy
+from fingertip_grasp_ros.core.quality import l1_quality
+from fingertip_grasp_ros.core.reachability import ReachabilityManifold
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    """Tunables of Algorithm 1.
+
+    Attributes
+    ----------
+    max_iterations : int
+        Refinement steps per level (paper: 100). Range [1, 100000].
+    temperature : float
+        T of Eq. 6, in units of Psi. Range (0, 10].
+    reachability_weight : float
+        -beta of Eq. 1 (paper: 0.4). Range [0, 100].
+    friction : float
+        Coulomb coefficient mu. Range [0, 5].
+    cone_edges : int
+        Edges of each linearised friction cone. Range [3, 64].
+    max_extension_candidates : int
+        Children combinations tried at an extension step (a random subset when there are
+        more). Range [1, 100000].
+    """
+
+    max_iterations: int = 100
+    temperature: float = 0.01
+    reachability_weight: float = 0.4
+    friction: float = 0.5
+    cone_edges: int = 8
+    max_extension_candidates: int = 512
+
+    def __post_init__(self):
+        checks = [(1 <= self.max_iterations <= 100000, 'max_iterations in [1, 100000]'),
+                  (0 < self.temperature <= 10, 'temperature in (0, 10]'),
+                  (0 <= self.reachability_weight <= 100, 'reachability_weight in [0, 100]'),
+                  (0 <= self.friction <= 5, 'friction in [0, 5]'),
+                  (3 <= self.cone_edges <= 64, 'cone_edges in [3, 64]'),
+                  (1 <= self.max_extension_candidates <= 100000,
+                   'max_extension_candidates in [1, 100000]')]
+        for ok, what in checks:
+            if not ok:
+                raise ValueError(f'SearchConfig: expected {what}')
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Psi = Q + beta R of one hypothesis, and the nearest reachability sample."""
+
+    psi: float
+    quality: float
+    residual: float
+    sample: int
+
+
+class GraspObjective:
+    """Psi over hypotheses of a hierarchy, memoised per (level, cells).
+
+    Parameters
+    ----------
+    hierarchy : FingertipHierarchy
+    manifold : ReachabilityManifold
+    config : SearchConfig
+    """
+
+    def __init__(self, hierarchy: FingertipHierarchy, manifold: ReachabilityManifold,
+                 config: SearchConfig = SearchConfig()):
+        self.hierarchy = hierarchy
+        self.manifold = manifold
+        self.config = config
+        self.torque_scale = max(hierarchy.space.object_radius, 1e-3)
+        self.evaluations = 0
+        self._memo = {}
+
+    def contacts(self, level: int, cells) -> tuple[np.ndarray, np.ndarray]:
+        """Representative positions and outward normals, (3, 3) each."""
+        layer = self.hierarchy.levels[level]
+        cells = np.asarray(cells)
+        return layer.positions[cells], layer.normals[cells]
+
+    def __call__(self, level: int, cells) -> Evaluation:
+        key = (level, tuple(int(c) for c in cells))
+        if key not in self._memo:
+            self.evaluations += 1
+            positions, normals = self.contacts(level, cells)
+            quality = l1_quality(positions, -normals, self.hierarchy.space.centroid,
+                                 self.config.friction, self.torque_scale, self.config.cone_edges)
+            residual, sample = self.manifold.query(positions, normals)
+            psi = quality - self.config.reachability_weight * float(residual)
+            self._memo[key] = Evaluation(psi, quality, float(residual), int(sample))
+        return self._memo[key]
+
+
+@dataclass
+class SearchResult:
+    """The outcome of one run of Algorithm 1.
+
+    Attributes
+    ----------
+    cells : tuple of int
+        The level-0 units of fingers 1, 2, 3 of the best hypothesis seen at level 0.
+    evaluation : Evaluation
+    trace : list of (level, psi, quality, residual)
+        The current hypothesis after every refinement step, coarse to fine.
+    evaluations : int
+        Distinct objective evaluations made.
+    """
+
+    cells: tuple
+    evaluation: Evaluation
+    trace: list = field(default_factory=list)
+    evaluations: int = 0
+
+
+def _accept(current: float, candidate: float, temperature: float, rng) -> bool:
+    exponent = np.clip((current - candidate) / temperature, -700, 700)
+    return 1.0 / (1.0 + np.exp(exponent)) >= rng.random()
+
+
+def multilevel_search(objective: GraspObjective, rng: np.random.Generator | None = None
+                      ) -> SearchResult:
+    """Run Algorithm 1 once over ``objective.hierarchy``.
+
+    Raises
+    ------
+    ValueError
+        When the space has fewer than 3 units (three fingers need three distinct units).
+    """
+    rng = np.random.default_rng() if rng is None else rng
+    hierarchy, config = objective.hierarchy, objective.config
+    if len(hierarchy.space) < 3:
+        raise ValueError(f'a 3-finger grasp needs at least 3 fingertip units, '
+                         f'the space has {len(hierarchy.space)}')
+    top = hierarchy.search_top_level
+    while top > 0 and len(hierarchy.levels[top]) < 3:
+        top -= 1
+    trace, best = [], None
+    current = tuple(int(c) for c in rng.choice(len(hierarchy.levels[top]), 3, replace=False))
+    for level in range(top, -1, -1):
+        layer = hierarchy.levels[level]
+        if level < top:
+            current = _extend(objective, level, current, rng)
+        value = objective(level, current)
+        for _ in range(config.max_iterations):
+            finger = int(rng.integers(3))
+            neighbours = layer.neighbours_of(current[finger])
+            if len(neighbours):
+                move = int(neighbours[rng.integers(len(neighbours))])
+                if move not in current:
+                    candidate = current[:finger] + (move,) + current[finger + 1:]
+                    candidate_value = objective(level, candidate)
+                    if _accept(value.psi, candidate_value.psi, config.temperature, rng):
+                        current, value = candidate, candidate_value
+            trace.append((level, value.psi, value.quality, value.residual))
+            if level == 0 and (best is None or value.psi > best[1].psi):
+                best = (current, value)
+        if level == 0 and best is None:
+            best = (current, value)
+    return SearchResult(best[0], best[1], trace, objective.evaluations)
+
+
+def _extend(objective: GraspObjective, level: int, coarse: tuple, rng) -> tuple:
+    """The best distinct combination of the children (at ``level``) of the coarse cells."""
+    parent_layer = objective.hierarchy.levels[level + 1]
+    children = [parent_layer.children_of(c) for c in coarse]
+    total = int(np.prod([len(c) for c in children]))
+    limit = objective.config.max_extension_candidates
+    if total <= limit:
+        combos = itertools.product(*children)
+    else:
+        combos = (tuple(int(c[rng.integers(len(c))]) for c in children) for _ in range(limit))
+    best, best_value = None, None
+    for combo in combos:
+        combo = tuple(int(c) for c in combo)
+        if len(set(combo)) < 3:
+            continue
+        value = objective(level, combo)
+        if best_value is None or value.psi > best_value.psi:
+            best, best_value = combo, value
+    if best is None:  # every combination shared a cell: take distinct children at random
+        best = tuple(int(c[rng.integers(len(c))]) for c in children)
+    return best
