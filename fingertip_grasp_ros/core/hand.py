@@ -130,7 +130,7 @@ class BarrettHand:
         self._joint_values = np.zeros(len(JOINT_NAMES))
         self.set_joint_positions(coupled_joints(0.0, np.zeros(3)))
         self.set_pose(np.zeros(3), (0.0, 0.0, 0.0, 1.0))
-        # Pairs that cannot touch in the real hand because they are one chain apart.
+        # Link pairs checked for self-collision (links of different fingers, distal-palm).
         self._self_pairs = self._self_collision_pairs()
 
     # -- life cycle ------------------------------------------------------------------------
