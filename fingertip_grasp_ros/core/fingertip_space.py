@@ -28,6 +28,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from fingertip_grasp_ros.core.cloud import PointCloud, estimate_normals, voxel_downsample
+from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
 
 _log = logging.getLogger(__name__)
 
@@ -76,25 +77,16 @@ class FingertipSpaceConfig:
         dense clouds (100 000+ points) cost no more than needed. Range (0, 0.5].
     """
 
-    max_normal_deviation_deg: float = 25.0
-    max_planarity: float = 0.10
-    support_sectors: int = 12
-    support_slack: float = 1.0
-    back_face_angle_deg: float = 120.0
-    working_spacing: float = 1.0 / 6.0
+    max_normal_deviation_deg: float = tunable(25.0, 0, 90, low_open=True, high_open=True,
+                                              unit='deg')
+    max_planarity: float = tunable(0.10, 0, 1, low_open=True, high_open=True, unit='r')
+    support_sectors: int = tunable(12, 4, 64)
+    support_slack: float = tunable(1.0, 0, 4, unit='point spacings')
+    back_face_angle_deg: float = tunable(120.0, 90, 180, unit='deg')
+    working_spacing: float = tunable(1.0 / 6.0, 0, 0.5, low_open=True, unit='r')
 
     def __post_init__(self):
-        checks = [
-            (0 < self.max_normal_deviation_deg < 90, 'max_normal_deviation_deg in (0, 90)'),
-            (0 < self.max_planarity < 1, 'max_planarity in (0, 1)'),
-            (4 <= self.support_sectors <= 64, 'support_sectors in [4, 64]'),
-            (0 <= self.support_slack <= 4, 'support_slack in [0, 4]'),
-            (90 <= self.back_face_angle_deg <= 180, 'back_face_angle_deg in [90, 180]'),
-            (0 < self.working_spacing <= 0.5, 'working_spacing in (0, 0.5]'),
-        ]
-        for ok, what in checks:
-            if not ok:
-                raise ValueError(f'FingertipSpaceConfig: expected {what}')
+        validate_tunables(self)
 
 
 @dataclass(frozen=True, eq=False)

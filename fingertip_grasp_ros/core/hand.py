@@ -37,6 +37,8 @@ DISTAL_LIMITS = (0.0, 0.84)
 #: Links that may touch the object in a precision grasp: the distal links (the pads).
 FINGERTIP_LINKS = ('f1_distal_link', 'f2_distal_link', 'f3_distal_link')
 _SEARCH_DISTANCE = 0.01
+_JOINT_LOWER, _JOINT_UPPER = (np.array([s, p, d, s, p, d, p, d]) for s, p, d in
+                              zip(SPREAD_LIMITS, PROXIMAL_LIMITS, DISTAL_LIMITS))
 
 
 def default_urdf_path() -> str:
@@ -161,11 +163,7 @@ class BarrettHand:
         values = np.asarray(values, dtype=float)
         if values.shape != (len(JOINT_NAMES),) or not np.all(np.isfinite(values)):
             raise ValueError(f'joint values must be 8 finite numbers, got {values!r}')
-        lows = np.array([SPREAD_LIMITS[0], PROXIMAL_LIMITS[0], DISTAL_LIMITS[0]] * 2
-                        + [PROXIMAL_LIMITS[0], DISTAL_LIMITS[0]])
-        highs = np.array([SPREAD_LIMITS[1], PROXIMAL_LIMITS[1], DISTAL_LIMITS[1]] * 2
-                         + [PROXIMAL_LIMITS[1], DISTAL_LIMITS[1]])
-        values = np.clip(values, lows, highs)
+        values = np.clip(values, _JOINT_LOWER, _JOINT_UPPER)
         for index, value in zip(self._joints, values):
             pybullet.resetJointState(self._body, index, float(value),
                                      physicsClientId=self._client)
@@ -354,8 +352,8 @@ class BarrettHand:
                         set_finger(prox + mid * (new_prox - prox), dist + mid * (new_dist - dist))
                         lo, hi = (lo, mid) if touching(distal_link) else (mid, hi)
                     set_finger(prox + hi * (new_prox - prox), dist + hi * (new_dist - dist))
-                    contacts = [c for c in self.object_contacts(0.0, [distal_link])]
-                    result[finger] = min(contacts, key=lambda c: c.distance)
+                    result[finger] = min(self.object_contacts(0.0, [distal_link]),
+                                         key=lambda c: c.distance)
                     break
                 if not breakaway and touching(proximal_link):
                     set_finger(prox, dist)  # back to the free step, then only the distal moves

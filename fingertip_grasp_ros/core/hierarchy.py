@@ -28,6 +28,7 @@ import numpy as np
 from scipy.cluster.hierarchy import linkage
 
 from fingertip_grasp_ros.core.fingertip_space import FingertipSpace
+from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
 
 
 @dataclass(frozen=True)
@@ -45,19 +46,12 @@ class HierarchyConfig:
         1). Range [0, 10].
     """
 
-    levels: int = 4
-    top_cells: int = 20
-    alpha: float = 1.0
+    levels: int = tunable(4, 1, 8)
+    top_cells: int = tunable(20, 2, 1000)
+    alpha: float = tunable(1.0, 0, 10, unit='object sizes')
 
     def __post_init__(self):
-        if not (isinstance(self.levels, int) and 1 <= self.levels <= 8):
-            raise ValueError(f'HierarchyConfig.levels must be an integer in [1, 8], got '
-                             f'{self.levels!r}')
-        if not (isinstance(self.top_cells, int) and 2 <= self.top_cells <= 1000):
-            raise ValueError(f'HierarchyConfig.top_cells must be an integer in [2, 1000], got '
-                             f'{self.top_cells!r}')
-        if not 0 <= self.alpha <= 10:
-            raise ValueError(f'HierarchyConfig.alpha must be in [0, 10], got {self.alpha!r}')
+        validate_tunables(self)
 
 
 def _csr(groups: np.ndarray, count: int):

@@ -30,7 +30,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from fingertip_grasp_ros.core.hand import (
-    BarrettHand, PROXIMAL_LIMITS, SPREAD_LIMITS, coupled_joints)
+    BarrettHand, PROXIMAL_LIMITS, SPREAD_LIMITS, coupled_joints, default_urdf_path)
+from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
 
 _log = logging.getLogger(__name__)
 
@@ -57,21 +58,14 @@ class ReachabilityConfig:
         Each pad normal's cosine with the direction to the pads' centroid. Range [-1, 1].
     """
 
-    samples: int = 20000
-    seed: int = 0
-    distance_scale: float = 0.1
-    min_pad_distance: float = 0.01
-    min_press_cosine: float = 0.2
+    samples: int = tunable(20000, 10, 10 ** 7)
+    seed: int = tunable(0, 0, 2 ** 32 - 1)
+    distance_scale: float = tunable(0.1, 0, 1, low_open=True, unit='m')
+    min_pad_distance: float = tunable(0.01, 0, 0.1, unit='m')
+    min_press_cosine: float = tunable(0.2, -1, 1)
 
     def __post_init__(self):
-        if not 10 <= self.samples <= 10 ** 7:
-            raise ValueError(f'ReachabilityConfig.samples must be in [10, 1e7], got {self.samples}')
-        if not 0 < self.distance_scale <= 1:
-            raise ValueError('ReachabilityConfig.distance_scale must be in (0, 1] m')
-        if not 0 <= self.min_pad_distance <= 0.1:
-            raise ValueError('ReachabilityConfig.min_pad_distance must be in [0, 0.1] m')
-        if not -1 <= self.min_press_cosine <= 1:
-            raise ValueError('ReachabilityConfig.min_press_cosine must be in [-1, 1]')
+        validate_tunables(self)
 
 
 def contact_codes(positions, normals, distance_scale: float) -> np.ndarray:
@@ -219,7 +213,6 @@ def load_or_build_manifold(config: ReachabilityConfig = ReachabilityConfig(),
     once each leave a whole file and readers never see half of one. A corrupted file is
     rebuilt with a warning.
     """
-    from fingertip_grasp_ros.core.hand import default_urdf_path
     urdf_path = urdf_path or default_urdf_path()
     cache_dir = cache_dir or default_cache_dir()
     key = cache_key(config, urdf_path)

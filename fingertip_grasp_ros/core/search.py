@@ -23,6 +23,7 @@ import numpy as np
 from fingertip_grasp_ros.core.hierarchy import FingertipHierarchy
 from fingertip_grasp_ros.core.quality import l1_quality
 from fingertip_grasp_ros.core.reachability import ReachabilityManifold
+from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
 
 
 @dataclass(frozen=True)
@@ -46,24 +47,15 @@ class SearchConfig:
         more). Range [1, 100000].
     """
 
-    max_iterations: int = 100
-    temperature: float = 0.01
-    reachability_weight: float = 0.4
-    friction: float = 0.5
-    cone_edges: int = 8
-    max_extension_candidates: int = 512
+    max_iterations: int = tunable(100, 1, 100000)
+    temperature: float = tunable(0.01, 0, 10, low_open=True)
+    reachability_weight: float = tunable(0.4, 0, 100)
+    friction: float = tunable(0.5, 0, 5)
+    cone_edges: int = tunable(8, 3, 64)
+    max_extension_candidates: int = tunable(512, 1, 100000)
 
     def __post_init__(self):
-        checks = [(1 <= self.max_iterations <= 100000, 'max_iterations in [1, 100000]'),
-                  (0 < self.temperature <= 10, 'temperature in (0, 10]'),
-                  (0 <= self.reachability_weight <= 100, 'reachability_weight in [0, 100]'),
-                  (0 <= self.friction <= 5, 'friction in [0, 5]'),
-                  (3 <= self.cone_edges <= 64, 'cone_edges in [3, 64]'),
-                  (1 <= self.max_extension_candidates <= 100000,
-                   'max_extension_candidates in [1, 100000]')]
-        for ok, what in checks:
-            if not ok:
-                raise ValueError(f'SearchConfig: expected {what}')
+        validate_tunables(self)
 
 
 @dataclass(frozen=True)
