@@ -144,6 +144,24 @@ class ReachabilityManifold:
         residual, index = self._tree.query(codes)
         return residual, index
 
+    def nearest(self, positions, normals, count: int):
+        """The ``count`` nearest samples of one hypothesis, nearest first.
+
+        Parameters
+        ----------
+        positions, normals : array-like, shape (3, 3)
+            As for :meth:`query`.
+        count : int
+
+        Returns
+        -------
+        residuals : ndarray, shape (count,)
+        indices : ndarray of int, shape (count,)
+        """
+        codes = contact_codes(positions, normals, self.config.distance_scale)
+        residuals, indices = self._tree.query(codes, k=min(int(count), len(self)))
+        return np.atleast_1d(residuals), np.atleast_1d(indices)
+
 
 def _feasible(hand: BarrettHand, config: ReachabilityConfig):
     positions, normals = hand.pad_frames()

@@ -1,0 +1,96 @@
+"""Where a reachability sample would put the palm, and whether the object is in the way.
+
+The paper's reachability residual R only compares fingertip codes, so a hypothesis can be
+perfectly reachable for the free hand and still need the palm inside the object (three
+contacts around the widest part of a bunny). The search then finds it, realisation fails, and
+the planner restarts. This module is our extension that lets the search see it cheaply: align
+the nearest samples' pads onto the contacts (batched Kabsch) and measure how deep object
+points reach into the palm region, a cylinder around the approach axis up to just above the
+palm plate (:data:`PALM_RADIUS`, :data:`PALM_TOP`, hand frame). Knuckles and proximal links
+are left to the exact pybullet check in realisation.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+#: Radius (m) around the palm's z axis that holds the palm plate and the finger knuckles.
+PALM_RADIUS = 0.07
+#: Height (m) above the wrist of the knuckles' tops (flex axes at 0.0754, knuckle radius 0.015),
+#: with a few millimetres to spare.
+PALM_TOP = 0.095
+#: Object points further below the wrist than this (m) are not counted (that is the arm's
+#: business, not the hand's).
+PALM_BOTTOM = -0.05
+
+
+def align_pads(contacts, normals, pad_positions, pad_normals, normal_weight: float):
+    """Rigid transforms that best map each sample's pads onto the contacts (Kabsch).
+
+    Pads should sit on the contacts and face into the object: the pad centres and points
+    ``normal_weight`` metres along the pad normals are matched to the contacts and points the
+    same distance inside the object.
+
+    Parameters
+    ----------
+    contacts : array-like, shape (3, 3)
+        Contact points, fingers 1, 2, 3, object frame.
+    normals : array-like, shape (3, 3)
+        Outward object normals at the contacts.
+    pad_positions, pad_normals : array-like, shape (k, 3, 3)
+        The samples' pad centres and pad normals (into the grasp), hand frame.
+    normal_weight : float
+        Metres.
+
+    Returns
+    -------
+    rotations : ndarray, shape (k, 3, 3)
+        Hand-to-object rotation matrices.
+    translations : ndarray, shape (k, 3)
+        Palm origins in the object frame: ``x_object = R @ x_hand + t``.
+    """
+    contacts = np.asarray(contacts, dtype=float)
+    normals = np.asarray(normals, dtype=float)
+    pads = np.asarray(pad_positions, dtype=float)
+    pad_normals = np.asarray(pad_normals, dtype=float)
+    source = np.concatenate([pads, pads + normal_weight * pad_normals], axis=1)   # (k, 6, 3)
+    target = np.concatenate([contacts, contacts - normal_weight * normals])[None]  # (1, 6, 3)
+    source_centre = source.mean(axis=1, keepdims=True)
+    target_centre = target.mean(axis=1, keepdims=True)
+    covariance = np.einsum('kni,knj->kij', source - source_centre, target - target_centre)
+    u, _, vt = np.linalg.svd(covariance)
+    flip = np.sign(np.linalg.det(np.einsum('kij,kjl->kil', u, vt)))
+    correction = np.broadcast_to(np.eye(3), u.shape).copy()
+    correction[:, 2, 2] = flip
+    rotations = np.einsum('kji,kjl,klm->kim', vt, correction, np.transpose(u, (0, 2, 1)))
+    translations = target_centre[:, 0] - np.einsum('kij,kj->ki', rotations, source_centre[:, 0])
+    return rotations, translations
+
+
+def palm_intrusion(points, rotations, translations) -> np.ndarray:
+    """How deep object points reach into the palm region of each placed hand.
+
+    Parameters
+    ----------
+    points : array-like, shape (n, 3)
+        Object points, object frame (a thinned cloud is enough).
+    rotations : array-like, shape (k, 3, 3)
+    translations : array-like, shape (k, 3)
+        Hand poses as returned by :func:`align_pads`.
+
+    Returns
+    -------
+    ndarray, shape (k,)
+        The largest ``PALM_TOP - z`` of points inside the region (hand frame), metres; 0 when
+        the region is empty.
+    """
+    points = np.asarray(points, dtype=float)
+    rotations = np.asarray(rotations, dtype=float)
+    translations = np.asarray(translations, dtype=float)
+    if len(points) == 0:
+        return np.zeros(len(rotations))
+    # hand-frame coordinates (x - t) R, i.e. R^T (x - t) per row, for every pose at once
+    local = np.matmul(points[None] - translations[:, None], rotations)
+    height = local[..., 2]
+    inside = ((local[..., 0] ** 2 + local[..., 1] ** 2 < PALM_RADIUS ** 2)
+              & (height < PALM_TOP) & (height > PALM_BOTTOM))
+    return np.where(inside, PALM_TOP - height, 0.0).max(axis=1)

@@ -1,0 +1,423 @@
+"""The grasp planner: fingertip space, hierarchy, Algorithm 1 and realisation, with restarts.
+
+:class:`PlannerConfig` holds every tunable of every stage (one source of truth: the ROS node
+derives its parameters from it). :class:`GraspPlanner` keeps the reachability manifold and one
+pybullet hand for its life, and caches the per-cloud work (fingertip space, hierarchy,
+collision surface) for the last cloud, so planning many times on one cloud is cheap.
+
+A *round* is one run of Algorithm 1 followed by the realisation of its best hypothesis; a failed
+round restarts Algorithm 1 (paper Sec. IV-D) until ``max_rounds`` or ``time_budget`` runs out.
+A failure is a :class:`PlanResult` with a reason, never an exception.
+"""
+from __future__ import annotations
+
+import hashlib
+import logging
+import threading
+import time
+from dataclasses import asdict, dataclass, field, fields
+
+import numpy as np
+
+from fingertip_grasp_ros.core.cloud import PointCloud, estimate_normals, voxel_downsample
+from fingertip_grasp_ros.core.fingertip_space import (
+    BARRETT_FINGERTIP_RADII, FingertipSpaceConfig, build_fingertip_space)
+from fingertip_grasp_ros.core.hand import JOINT_NAMES, BarrettHand
+from fingertip_grasp_ros.core.hierarchy import HierarchyConfig, build_hierarchy
+from fingertip_grasp_ros.core.reachability import ReachabilityConfig, load_or_build_manifold
+from fingertip_grasp_ros.core.realize import RealizationConfig, Realizer, SurfaceNormals
+from fingertip_grasp_ros.core.search import GraspObjective, SearchConfig, multilevel_search
+from fingertip_grasp_ros.core.surface import reconstruct_surface
+from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
+
+_log = logging.getLogger(__name__)
+
+#: Clouds denser than this (metres) are thinned before normals, surface and clearance.
+_WORKING_VOXEL = 0.002
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Every tunable of the planner, with its default, unit and valid range.
+
+    The stage configurations (:class:`FingertipSpaceConfig`, :class:`HierarchyConfig`,
+    :class:`SearchConfig`, :class:`RealizationConfig`, :class:`ReachabilityConfig`) take the
+    fields of the same name; see them for what each means. Planner-level fields:
+
+    Attributes
+    ----------
+    fingertip_radius : float
+        Pad radius r (m); r1 = 0.0115, r2 = 0.026 for the Barrett. Range (0.002, 0.1] m.
+    max_rounds : int
+        Rounds (Algorithm 1 + realisation) before giving up. Range [1, 10000].
+    time_budget : float
+        Seconds before giving up (checked between rounds). Range (0, 3600] s.
+    grasp_count : int
+        k: distinct grasps to collect, ranked by Psi; planning stops at the first when 1.
+        Range [1, 100].
+    obstacle_voxel : float
+        Spacing of the object points used for the palm clearance (m). Range [0.001, 0.05] m.
+    """
+
+    fingertip_radius: float = tunable(BARRETT_FINGERTIP_RADII['r1'], 0.002, 0.1,
+                                      low_open=True, unit='m')
+    friction: float = SearchConfig.__dataclass_fields__['friction']
+    cone_edges: int = SearchConfig.__dataclass_fields__['cone_edges']
+    search_cone_edges: int = SearchConfig.__dataclass_fields__['search_cone_edges']
+    max_iterations: int = SearchConfig.__dataclass_fields__['max_iterations']
+    temperature: float = SearchConfig.__dataclass_fields__['temperature']
+    reachability_weight: float = SearchConfig.__dataclass_fields__['reachability_weight']
+    clearance_weight: float = SearchConfig.__dataclass_fields__['clearance_weight']
+    clearance_candidates: int = SearchConfig.__dataclass_fields__['clearance_candidates']
+    normal_weight: float = SearchConfig.__dataclass_fields__['normal_weight']
+    max_extension_candidates: int = SearchConfig.__dataclass_fields__[
+        'max_extension_candidates']
+    levels: int = HierarchyConfig.__dataclass_fields__['levels']
+    top_cells: int = HierarchyConfig.__dataclass_fields__['top_cells']
+    alpha: float = HierarchyConfig.__dataclass_fields__['alpha']
+    max_normal_deviation_deg: float = FingertipSpaceConfig.__dataclass_fields__[
+        'max_normal_deviation_deg']
+    max_planarity: float = FingertipSpaceConfig.__dataclass_fields__['max_planarity']
+    descent_iterations: int = RealizationConfig.__dataclass_fields__['descent_iterations']
+    preshape_opening: float = RealizationConfig.__dataclass_fields__['preshape_opening']
+    close_step: float = RealizationConfig.__dataclass_fields__['close_step']
+    max_residual: float = RealizationConfig.__dataclass_fields__['max_residual']
+    squeeze: float = RealizationConfig.__dataclass_fields__['squeeze']
+    closing_reserve: float = RealizationConfig.__dataclass_fields__['closing_reserve']
+    candidate_samples: int = RealizationConfig.__dataclass_fields__['candidate_samples']
+    min_quality: float = RealizationConfig.__dataclass_fields__['min_quality']
+    reachability_samples: int = tunable(20000, 10, 10 ** 7)
+    max_rounds: int = tunable(20, 1, 10000)
+    time_budget: float = tunable(10.0, 0, 3600, low_open=True, unit='s')
+    grasp_count: int = tunable(1, 1, 100)
+    obstacle_voxel: float = tunable(0.006, 0.001, 0.05, unit='m')
+
+    def __post_init__(self):
+        validate_tunables(self)
+
+    def stage(self, cls):
+        """The configuration of one stage, from the fields of the same name."""
+        names = {item.name for item in fields(cls)}
+        return cls(**{name: value for name, value in asdict(self).items() if name in names})
+
+    def reachability_config(self) -> ReachabilityConfig:
+        return ReachabilityConfig(samples=self.reachability_samples)
+
+
+@dataclass(frozen=True)
+class Grasp:
+    """One realised, checked grasp, in the cloud's frame.
+
+    Attributes
+    ----------
+    joint_names : tuple of str
+        The URDF's joints, :data:`~fingertip_grasp_ros.core.hand.JOINT_NAMES`.
+    joint_positions : ndarray, shape (8,)
+        Radians, in ``joint_names`` order.
+    position : ndarray, shape (3,)
+        Palm frame (``palm_link``) origin, metres.
+    quat_xyzw : ndarray, shape (4,)
+        Palm frame orientation (x, y, z, w), unit norm.
+    contacts : ndarray, shape (3, 3)
+        Realised contacts (fingers 1, 2, 3) on the object.
+    contact_normals : ndarray, shape (3, 3)
+        Outward object normals at ``contacts``.
+    target_contacts : ndarray, shape (3, 3)
+        The synthesised contacts C* the realisation aimed at.
+    quality : float
+        Q of the realised contacts (``cone_edges`` cones).
+    residual : float
+        Reachability residual R of C*.
+    psi : float
+        Psi of C* in the search.
+    contact_error : float
+        Largest distance between a realised and a synthesised contact, metres.
+    frame_id : str
+    """
+
+    joint_names: tuple
+    joint_positions: np.ndarray
+    position: np.ndarray
+    quat_xyzw: np.ndarray
+    contacts: np.ndarray
+    contact_normals: np.ndarray
+    target_contacts: np.ndarray
+    quality: float
+    residual: float
+    psi: float
+    contact_error: float
+    frame_id: str
+
+    def to_dict(self) -> dict:
+        """JSON-ready: lists of floats, the quaternion order in the key's name."""
+        return {
+            'frame_id': self.frame_id,
+            'joint_names': list(self.joint_names),
+            'joint_positions': self.joint_positions.tolist(),
+            'pose': {'frame_id': self.frame_id, 'position': self.position.tolist(),
+                     'orientation_xyzw': self.quat_xyzw.tolist()},
+            'contacts': self.contacts.tolist(),
+            'contact_normals': self.contact_normals.tolist(),
+            'target_contacts': self.target_contacts.tolist(),
+            'quality': self.quality, 'reachability_residual': self.residual,
+            'psi': self.psi, 'contact_error': self.contact_error,
+        }
+
+
+@dataclass
+class PlanResult:
+    """What :meth:`GraspPlanner.plan` returns.
+
+    Attributes
+    ----------
+    success : bool
+    reason : str
+        Why no grasp was found ('' on success).
+    grasps : list of Grasp
+        Best (highest Psi) first; at most ``grasp_count``.
+    rounds : int
+        Rounds run.
+    unit_count : int
+        Fingertip units of the cloud.
+    times : dict of str to float
+        Seconds per stage: ``fingertip_space``, ``hierarchy``, ``surface`` (0 when cached),
+        ``search``, ``realization``, ``total``.
+    evaluations : int
+        Objective evaluations over all rounds.
+    trace : list of (level, psi, quality, residual)
+        Algorithm 1's trace of the round that found the best grasp (else the last round).
+    round_reasons : list of str
+        Why each failed round failed.
+    frame_id : str
+    """
+
+    success: bool
+    reason: str
+    grasps: list = field(default_factory=list)
+    rounds: int = 0
+    unit_count: int = 0
+    times: dict = field(default_factory=dict)
+    evaluations: int = 0
+    trace: list = field(default_factory=list)
+    round_reasons: list = field(default_factory=list)
+    frame_id: str = ''
+
+    @property
+    def grasp(self) -> Grasp | None:
+        """The best grasp, or None."""
+        return self.grasps[0] if self.grasps else None
+
+    def to_dict(self) -> dict:
+        return {
+            'success': self.success, 'reason': self.reason, 'rounds': self.rounds,
+            'fingertip_units': self.unit_count, 'evaluations': self.evaluations,
+            'times': dict(self.times), 'frame_id': self.frame_id,
+            'round_reasons': list(self.round_reasons),
+            'grasps': [g.to_dict() for g in self.grasps],
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class PreparedCloud:
+    """The per-cloud work the planner caches."""
+
+    digest: str
+    cloud: PointCloud
+    hierarchy: object
+    surface: object
+    obstacle_points: np.ndarray
+    surface_normals: SurfaceNormals
+    times: dict
+
+
+def cloud_digest(cloud: PointCloud, config: PlannerConfig) -> str:
+    """Identifies a cloud and the settings its cached work depends on."""
+    digest = hashlib.sha1(np.ascontiguousarray(cloud.points).tobytes())
+    if cloud.has_normals:
+        digest.update(np.ascontiguousarray(cloud.normals).tobytes())
+    digest.update(repr((cloud.frame_id, config.fingertip_radius, config.levels,
+                        config.top_cells, config.alpha, config.max_normal_deviation_deg,
+                        config.max_planarity, config.obstacle_voxel)).encode())
+    return digest.hexdigest()
+
+
+class GraspPlanner:
+    """Plans precision grasps for the Barrett hand on point clouds.
+
+    Parameters
+    ----------
+    config : PlannerConfig
+    urdf_path : str, optional
+        The hand's URDF; the package's by default.
+    manifold : ReachabilityManifold, optional
+        Built (or loaded from the cache) on first use when not given.
+
+    Not thread-safe: one planner per thread (each owns a pybullet client). Call :meth:`close`
+    (or use it as a context manager) to free the client.
+    """
+
+    def __init__(self, config: PlannerConfig = PlannerConfig(), urdf_path: str | None = None,
+                 manifold=None):
+        self.config = config
+        self.urdf_path = urdf_path
+        self._manifold = manifold
+        self._hand = None
+        self._prepared = None
+
+    # -- resources -------------------------------------------------------------------------
+    @property
+    def manifold(self):
+        if self._manifold is None:
+            self._manifold = load_or_build_manifold(self.config.reachability_config(),
+                                                    self.urdf_path)
+        return self._manifold
+
+    @property
+    def hand(self) -> BarrettHand:
+        if self._hand is None:
+            self._hand = BarrettHand(self.urdf_path)
+        return self._hand
+
+    def close(self) -> None:
+        if self._hand is not None:
+            self._hand.close()
+            self._hand = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -- per cloud -------------------------------------------------------------------------
+    def prepare(self, cloud: PointCloud) -> tuple[PreparedCloud, bool]:
+        """Fingertip space, hierarchy and collision surface of ``cloud``, cached for the last
+        cloud; and whether they were just computed (False: from the cache).
+
+        Raises
+        ------
+        ValueError
+            When no surface can be made of the cloud.
+        """
+        config = self.config
+        digest = cloud_digest(cloud, config)
+        if self._prepared is not None and self._prepared.digest == digest:
+            return self._prepared, False
+        times = {}
+        start = time.perf_counter()
+        working = voxel_downsample(cloud, _WORKING_VOXEL)
+        if not working.has_normals:
+            working = estimate_normals(working, radius=config.fingertip_radius / 2)
+        space = build_fingertip_space(working, config.fingertip_radius,
+                                      config.stage(FingertipSpaceConfig))
+        times['fingertip_space'] = time.perf_counter() - start
+        start = time.perf_counter()
+        hierarchy = build_hierarchy(space, config.stage(HierarchyConfig)) if len(space) else None
+        times['hierarchy'] = time.perf_counter() - start
+        start = time.perf_counter()
+        surface = reconstruct_surface(working) if len(space) >= 3 else None
+        times['surface'] = time.perf_counter() - start
+        obstacles = voxel_downsample(working, config.obstacle_voxel).points
+        self._prepared = PreparedCloud(digest, working, hierarchy, surface, obstacles,
+                                       SurfaceNormals(working.points, working.normals), times)
+        return self._prepared, True
+
+    def plan(self, cloud: PointCloud, rng: np.random.Generator | None = None,
+             cancel: threading.Event | None = None, deadline: float | None = None
+             ) -> PlanResult:
+        """Plan up to ``grasp_count`` grasps on ``cloud``.
+
+        Parameters
+        ----------
+        cloud : PointCloud
+            The object, in its sensor's or any frame; normals are estimated when missing.
+        rng : numpy.random.Generator, optional
+        cancel : threading.Event, optional
+            Set it to stop planning (checked between rounds); the result's reason says so.
+        deadline : float, optional
+            ``time.monotonic()`` value after which planning stops with reason 'timeout'.
+
+        Returns
+        -------
+        PlanResult
+        """
+        rng = np.random.default_rng() if rng is None else rng
+        config = self.config
+        started = time.perf_counter()
+        budget_end = time.monotonic() + config.time_budget
+        result = PlanResult(False, '', frame_id=cloud.frame_id)
+        try:
+            prepared, fresh = self.prepare(cloud)
+        except ValueError as error:
+            result.reason = f'cannot use the cloud: {error}'
+            result.times['total'] = time.perf_counter() - started
+            return result
+        result.times.update({k: (v if fresh else 0.0) for k, v in prepared.times.items()})
+        hierarchy = prepared.hierarchy
+        result.unit_count = 0 if hierarchy is None else len(hierarchy.space)
+        if result.unit_count < 3:
+            result.reason = (f'no fingertip units: {result.unit_count} found at r = '
+                             f'{config.fingertip_radius * 1000:.1f} mm (3 needed); the cloud '
+                             'is too small, too sparse or too curved for the pad')
+            result.times['total'] = time.perf_counter() - started
+            return result
+
+        self.hand.load_object(prepared.surface)
+        search_config = config.stage(SearchConfig)
+        objective = GraspObjective(hierarchy, self.manifold, search_config,
+                                   prepared.obstacle_points)
+        realizer = Realizer(self.hand, self.manifold, prepared.surface_normals,
+                            hierarchy.space.centroid, config.friction, objective.torque_scale,
+                            config.cone_edges, config.stage(RealizationConfig))
+        result.times['search'] = result.times['realization'] = 0.0
+        found, traces, tried = {}, {}, set()
+        while True:
+            if cancel is not None and cancel.is_set():
+                result.reason = 'cancelled'
+                break
+            if deadline is not None and time.monotonic() > deadline:
+                result.reason = 'timeout'
+                break
+            if result.rounds >= config.max_rounds or time.monotonic() > budget_end:
+                break
+            result.rounds += 1
+            start = time.perf_counter()
+            outcome = multilevel_search(objective, rng)
+            result.times['search'] += time.perf_counter() - start
+            if outcome.cells in tried:
+                result.round_reasons.append('the search returned a hypothesis already tried')
+                continue
+            tried.add(outcome.cells)
+            start = time.perf_counter()
+            targets, normals = objective.contacts(0, outcome.cells)
+            realised = realizer.realize(targets, normals, outcome.evaluation.sample)
+            result.times['realization'] += time.perf_counter() - start
+            if not realised.success:
+                result.round_reasons.append(realised.reason)
+                result.trace = outcome.trace
+                continue
+            key = tuple(sorted(outcome.cells))
+            if key not in found:
+                found[key] = Grasp(JOINT_NAMES, realised.joint_positions, realised.position,
+                                   realised.quat_xyzw, realised.contacts,
+                                   realised.contact_normals, np.array(targets),
+                                   realised.quality, outcome.evaluation.residual,
+                                   outcome.evaluation.psi, realised.contact_error,
+                                   cloud.frame_id)
+                traces[key] = outcome.trace
+            if len(found) >= config.grasp_count:
+                break
+        result.evaluations = objective.evaluations
+        ranked = sorted(found, key=lambda k: -found[k].psi)[:config.grasp_count]
+        result.grasps = [found[key] for key in ranked]
+        result.success = bool(ranked)
+        if result.success:
+            result.reason = ''
+            result.trace = traces[ranked[0]]
+        elif not result.reason:
+            last = result.round_reasons[-1] if result.round_reasons else 'no round ran'
+            result.reason = (f'no stable grasp in {result.rounds} rounds '
+                             f'({time.perf_counter() - started:.1f} s); last: {last}')
+        result.times['total'] = time.perf_counter() - started
+        return result
+

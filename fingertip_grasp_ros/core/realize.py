@@ -1,0 +1,300 @@
+"""Grasp realisation (paper Sec. IV-D, V-A): hand pose and joints that put the pads on chosen
+contacts, checked in pybullet.
+
+Given synthesised contacts C* (positions and outward normals, fingers 1, 2, 3) and the nearest
+reachability sample g:
+
+1. *Alignment.* The hand takes g's joints, and the rigid transform that best maps g's pads onto
+   C* (Kabsch on the pad centres plus points ``normal_weight`` metres along the pad normals, so
+   pads face their contacts) places the palm.
+2. *Descent.* A finite-difference (numerical-gradient) least-squares descent on the palm pose
+   and the 4 actuated joints brings the pad centres onto C* and the pad normals against the
+   contact normals, within the joint limits.
+3. *Pre-shape and closing.* Every finger opens by ``preshape_opening`` radians, fingers that
+   still touch the object open further until free, then all fingers close until contact
+   (:meth:`BarrettHand.close_until_contact`, with breakaway). The distal links' touching
+   points are the realised contacts C+.
+4. *Checks.* (a) every finger touches with its distal link; (b) no other link (palm, knuckles,
+   proximal links) touches or penetrates the object; (c) the grasp on C+ is force closure,
+   Q > 0, with the object's surface normals at C+ (from the cloud, which is more reliable than
+   a mesh's closest-point normal at zero distance); (d) the reachability residual of C* is at
+   most ``max_residual``. The first failed check is the reason.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.spatial import cKDTree
+from scipy.spatial.transform import Rotation
+
+from fingertip_grasp_ros.core.clearance import align_pads
+from fingertip_grasp_ros.core.hand import (
+    FINGERTIP_LINKS, PROXIMAL_LIMITS, SPREAD_LIMITS, BarrettHand)
+from fingertip_grasp_ros.core.quality import l1_quality
+from fingertip_grasp_ros.core.reachability import ReachabilityManifold
+from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
+
+
+@dataclass(frozen=True)
+class RealizationConfig:
+    """Tunables of realisation.
+
+    Attributes
+    ----------
+    normal_weight : float
+        Metres of pad-centre error that weigh like a unit of normal error, in alignment and
+        descent. Range [0, 1] m.
+    descent_iterations : int
+        Function evaluations of the descent, per free variable. Range [1, 1000].
+    preshape_opening : float
+        Flexion (radians) every finger opens by before closing. Range [0, 2.44] rad.
+    close_step : float
+        Joint increment when closing, radians. Range (0, 0.5] rad.
+    max_residual : float
+        Largest reachability residual R(C*) accepted, code units. Range (0, 100].
+    squeeze : float
+        The descent aims the pad centres this far inside the surface, so that closing meets
+        the surface before the joints reach the aimed configuration. Range [0, 0.05] m.
+    closing_reserve : float
+        Flexion kept free below the joint limit in the descent, so the fingers can still close.
+        Range [0, 1] rad.
+    candidate_samples : int
+        Nearest reachability samples tried, nearest first, until one aligns with the palm,
+        knuckles and proximal links clear of the object. Range [1, 1000].
+    min_quality : float
+        Q the realised contacts must exceed to count as stable; a small margin above 0 so a
+        grasp does not pass on rounding. Range [0, 1].
+    """
+
+    normal_weight: float = tunable(0.02, 0, 1, unit='m')
+    descent_iterations: int = tunable(20, 1, 1000)
+    preshape_opening: float = tunable(0.25, 0, 2.44, unit='rad')
+    close_step: float = tunable(0.05, 0, 0.5, low_open=True, unit='rad')
+    max_residual: float = tunable(1.0, 0, 100, low_open=True)
+    squeeze: float = tunable(0.005, 0, 0.05, unit='m')
+    closing_reserve: float = tunable(0.3, 0, 1, unit='rad')
+    candidate_samples: int = tunable(16, 1, 1000)
+    min_quality: float = tunable(1e-3, 0, 1)
+
+    def __post_init__(self):
+        validate_tunables(self)
+
+
+@dataclass(frozen=True)
+class Realization:
+    """The outcome of realising one contact hypothesis.
+
+    Attributes
+    ----------
+    success : bool
+    reason : str
+        Why it failed ('' on success).
+    joint_positions : ndarray, shape (8,)
+        Joint values in :data:`~fingertip_grasp_ros.core.hand.JOINT_NAMES` order, after closing.
+    position : ndarray, shape (3,)
+        Palm frame origin in the object (cloud) frame, metres.
+    quat_xyzw : ndarray, shape (4,)
+        Palm frame orientation in the object frame, (x, y, z, w).
+    contacts : ndarray, shape (3, 3)
+        Realised contact points C+ (NaN rows for fingers that did not touch), object frame.
+    contact_normals : ndarray, shape (3, 3)
+        Outward object normals at C+ (NaN rows likewise).
+    quality : float
+        Q of C+ (0 when a finger does not touch).
+    contact_error : float
+        Largest distance between a realised and its synthesised contact, metres (inf when a
+        finger does not touch).
+    """
+
+    success: bool
+    reason: str
+    joint_positions: np.ndarray
+    position: np.ndarray
+    quat_xyzw: np.ndarray
+    contacts: np.ndarray
+    contact_normals: np.ndarray
+    quality: float
+    contact_error: float
+
+
+class SurfaceNormals:
+    """Outward normals of the object at arbitrary points: those of the nearest cloud point."""
+
+    def __init__(self, points: np.ndarray, normals: np.ndarray):
+        self._tree = cKDTree(points)
+        self._normals = normals
+
+    def __call__(self, positions: np.ndarray) -> np.ndarray:
+        _, index = self._tree.query(positions)
+        return self._normals[index]
+
+
+class Realizer:
+    """Realises contact hypotheses on one object with one hand.
+
+    Parameters
+    ----------
+    hand : BarrettHand
+        With the object already loaded (:meth:`BarrettHand.load_object`).
+    manifold : ReachabilityManifold
+        Of the same hand.
+    surface_normals : SurfaceNormals
+    centre : array-like, shape (3,)
+        Centre of mass for Q.
+    friction, torque_scale, cone_edges
+        As for :func:`~fingertip_grasp_ros.core.quality.l1_quality`.
+    config : RealizationConfig
+    """
+
+    def __init__(self, hand: BarrettHand, manifold: ReachabilityManifold,
+                 surface_normals: SurfaceNormals, centre,
+                 friction: float, torque_scale: float, cone_edges: int,
+                 config: RealizationConfig = RealizationConfig()):
+        self.hand = hand
+        self.manifold = manifold
+        self.surface_normals = surface_normals
+        self.centre = np.asarray(centre, dtype=float)
+        self.friction, self.torque_scale, self.cone_edges = friction, torque_scale, cone_edges
+        self.config = config
+        # Links that must stay off the object: all but the distal links (and the frame-only
+        # pad links, which have no collision shape).
+        self._body_links = [name for name in hand.link_names
+                            if name not in FINGERTIP_LINKS and not name.endswith('_pad_link')]
+        self._palm_links = [name for name in self._body_links if 'proximal' not in name]
+
+    # -- steps 1 and 2 -------------------------------------------------------------------------
+    def align(self, contacts, normals, pad_positions, pad_normals):
+        """Palm pose ``(position, Rotation)`` that maps a sample's pads onto the contacts."""
+        rotations, translations = align_pads(contacts, normals, pad_positions[None],
+                                             pad_normals[None], self.config.normal_weight)
+        return translations[0], Rotation.from_matrix(rotations[0])
+
+    def _pads_at(self, position, rotation: Rotation, actuated):
+        self.hand.set_configuration(actuated[0], actuated[1:])
+        self.hand.set_pose(position, rotation.as_quat())
+        return self.hand.pad_frames(in_hand_frame=False)
+
+    def descend(self, contacts, normals, position, rotation: Rotation, actuated):
+        """Numerical-gradient least squares on (palm translation, palm rotation vector,
+        spread, 3 flexions); returns the improved ``(position, rotation, actuated)``."""
+        w = self.config.normal_weight
+        lower = np.r_[[-np.inf] * 6, SPREAD_LIMITS[0], [PROXIMAL_LIMITS[0]] * 3]
+        upper = np.r_[[np.inf] * 6, SPREAD_LIMITS[1],
+                      [PROXIMAL_LIMITS[1] - self.config.closing_reserve] * 3]
+        aims = contacts - self.config.squeeze * normals
+        start = np.r_[np.zeros(6), np.clip(actuated, lower[6:], upper[6:])]
+
+        def unpack(x):
+            return position + x[:3], Rotation.from_rotvec(x[3:6]) * rotation, x[6:]
+
+        def residuals(x):
+            pads, pad_normals = self._pads_at(*unpack(x))
+            return np.concatenate([(pads - aims).ravel(), w * (pad_normals + normals).ravel()])
+
+        solution = least_squares(residuals, start, bounds=(lower, upper), diff_step=1e-4,
+                                 max_nfev=self.config.descent_iterations * len(start),
+                                 x_scale=np.r_[[0.01] * 3, [0.1] * 3, [0.1] * 4])
+        return unpack(solution.x)
+
+    # -- steps 3 and 4 -------------------------------------------------------------------------
+    def _open_colliding_fingers(self, actuated) -> np.ndarray:
+        flex = np.maximum(actuated[1:] - self.config.preshape_opening, PROXIMAL_LIMITS[0])
+        for finger, name in enumerate(('f1', 'f2', 'f3')):
+            links = [f'{name}_proximal_link', f'{name}_distal_link']
+            while True:
+                self.hand.set_configuration(actuated[0], flex)
+                if not self.hand.object_contacts(0.0, links) or flex[finger] <= 0.0:
+                    break
+                flex[finger] = max(flex[finger] - self.config.close_step, 0.0)
+        return flex
+
+    def _palm_clear(self) -> bool:
+        """Palm and knuckles off the object (proximal links are freed by opening)."""
+        return not self.hand.object_contacts(0.0, self._palm_links)
+
+    def _preshape(self, actuated) -> np.ndarray:
+        return np.maximum(actuated[1:] - self.config.preshape_opening, PROXIMAL_LIMITS[0])
+
+    def _clear_start(self, contacts, normals, samples):
+        """The first (nearest) sample whose aligned, pre-shaped hand keeps the palm, knuckles
+        and proximal links off the object: ``(position, rotation, actuated)`` or None."""
+        manifold = self.manifold
+        for index in samples:
+            actuated = manifold.actuated[index]
+            position, rotation = self.align(contacts, normals, manifold.pad_positions[index],
+                                            manifold.pad_normals[index])
+            self.hand.set_pose(position, rotation.as_quat())
+            self.hand.set_configuration(actuated[0], self._preshape(actuated))
+            if self._palm_clear():
+                return position, rotation, actuated
+        return None
+
+    def realize(self, contacts, normals, first_sample: int | None = None) -> Realization:
+        """Realise contact hypothesis C* (see the module docstring).
+
+        Parameters
+        ----------
+        contacts : array-like, shape (3, 3)
+            Synthesised contact points, fingers 1, 2, 3, object frame.
+        normals : array-like, shape (3, 3)
+            Outward object normals at them.
+        first_sample : int, optional
+            The reachability sample to try first (the one the search chose); then the nearest.
+        """
+        contacts = np.asarray(contacts, dtype=float)
+        normals = np.asarray(normals, dtype=float)
+        residuals, samples = self.manifold.nearest(contacts, normals,
+                                                   self.config.candidate_samples)
+        residual = float(residuals[0])
+        if first_sample is not None:
+            samples = [int(first_sample)] + [int(i) for i in samples if i != first_sample]
+        realised = np.full((3, 3), np.nan)
+        outward = np.full((3, 3), np.nan)
+        start = self._clear_start(contacts, normals, samples)
+        if start is None:
+            position, quat = self.hand.pose()
+            return Realization(False, f'none of the {len(samples)} nearest hand configurations '
+                               'aligns without the palm or inner links hitting the object',
+                               self.hand.joint_positions(), position, quat, realised, outward,
+                               0.0, float('inf'))
+        position, rotation, actuated = self.descend(contacts, normals, *start)
+        self.hand.set_pose(position, rotation.as_quat())
+        self.hand.set_configuration(actuated[0], self._preshape(actuated))
+        if not self._palm_clear():  # the descent pushed the hand into the object: undo it
+            position, rotation, actuated = start
+            self.hand.set_pose(position, rotation.as_quat())
+        flex = self._open_colliding_fingers(actuated)
+        self.hand.set_configuration(actuated[0], flex)
+        touches = self.hand.close_until_contact(step=self.config.close_step)
+
+        for finger, touch in enumerate(touches):
+            if touch is not None:
+                realised[finger] = touch.position
+        touching = ~np.isnan(realised[:, 0])
+        if np.any(touching):
+            outward[touching] = self.surface_normals(realised[touching])
+
+        def result(reason, quality=0.0):
+            error = (float(np.max(np.linalg.norm(realised - contacts, axis=1)))
+                     if np.all(touching) else float('inf'))
+            return Realization(reason == '', reason, self.hand.joint_positions(), position,
+                               rotation.as_quat(), realised, outward, quality, error)
+
+        if not np.all(touching):
+            missing = ', '.join(f'finger {i + 1}' for i in np.flatnonzero(~touching))
+            return result(f'{missing} closed without touching the object')
+        others = sorted({c.link for c in self.hand.object_contacts(0.0)} - set(FINGERTIP_LINKS))
+        if others:
+            return result('hand touches the object with ' + ', '.join(others))
+        quality = l1_quality(realised, -outward, self.centre, self.friction, self.torque_scale,
+                             self.cone_edges)
+        if not quality > self.config.min_quality:
+            return result(f'realised contacts are not force closure (Q = {quality:.3g})',
+                          quality)
+        if residual > self.config.max_residual:
+            return result(f'reachability residual {residual:.3g} above '
+                          f'{self.config.max_residual:g}', quality)
+        return result('', quality)
+
