@@ -28,6 +28,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(PY) bench/fingertip_space_bench.py
 	$(PY) bench/reachability_bench.py
+	$(PY) bench/planner_bench.py --profile
 
 clean:
 	rm -rf $(VENV) build install log $(OUT) .pytest_cache

@@ -155,6 +155,11 @@ class BarrettHand:
 
     # -- state -----------------------------------------------------------------------------
     @property
+    def client(self) -> int:
+        """The pybullet client id (for rendering and extra bodies)."""
+        return self._client
+
+    @property
     def link_names(self) -> list[str]:
         return list(self._link_index)
 

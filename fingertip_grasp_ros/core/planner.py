@@ -86,6 +86,7 @@ class PlannerConfig:
     closing_reserve: float = RealizationConfig.__dataclass_fields__['closing_reserve']
     candidate_samples: int = RealizationConfig.__dataclass_fields__['candidate_samples']
     min_quality: float = RealizationConfig.__dataclass_fields__['min_quality']
+    body_clearance: float = RealizationConfig.__dataclass_fields__['body_clearance']
     reachability_samples: int = tunable(20000, 10, 10 ** 7)
     max_rounds: int = tunable(20, 1, 10000)
     time_budget: float = tunable(10.0, 0, 3600, low_open=True, unit='s')

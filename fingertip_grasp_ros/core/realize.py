@@ -66,6 +66,9 @@ class RealizationConfig:
     min_quality : float
         Q the realised contacts must exceed to count as stable; a small margin above 0 so a
         grasp does not pass on rounding. Range [0, 1].
+    body_clearance : float
+        In the final check, the palm, knuckles and proximal links must stay this far from the
+        object. Range [0, 0.05] m.
     """
 
     normal_weight: float = tunable(0.02, 0, 1, unit='m')
@@ -77,6 +80,7 @@ class RealizationConfig:
     closing_reserve: float = tunable(0.3, 0, 1, unit='rad')
     candidate_samples: int = tunable(16, 1, 1000)
     min_quality: float = tunable(1e-3, 0, 1)
+    body_clearance: float = tunable(1e-3, 0, 0.05, unit='m')
 
     def __post_init__(self):
         validate_tunables(self)
@@ -285,7 +289,8 @@ class Realizer:
         if not np.all(touching):
             missing = ', '.join(f'finger {i + 1}' for i in np.flatnonzero(~touching))
             return result(f'{missing} closed without touching the object')
-        others = sorted({c.link for c in self.hand.object_contacts(0.0)} - set(FINGERTIP_LINKS))
+        others = sorted({c.link for c in self.hand.object_contacts(
+            self.config.body_clearance, self._body_links)})
         if others:
             return result('hand touches the object with ' + ', '.join(others))
         quality = l1_quality(realised, -outward, self.centre, self.friction, self.torque_scale,

@@ -1,6 +1,7 @@
 """``fingertip-grasp``: the command line.
 
-Exit status: 0 on success, 2 on bad input (with a one-line reason on stderr).
+Exit status: 0 on success, 1 when no grasp (or no fingertip unit) was found, 2 on bad input
+(with a one-line reason on stderr).
 """
 from __future__ import annotations
 
@@ -75,10 +76,64 @@ def _command_space(args) -> int:
     return 0
 
 
+def _write_json(path: str, record: dict) -> None:
+    import json
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    with open(path, 'w') as out:
+        json.dump(record, out, indent=2)
+        out.write('\n')
+
+
+def _command_plan(args) -> int:
+    from fingertip_grasp_ros.core.fingertip_space import fingertip_radius
+    from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+    from fingertip_grasp_ros.tools.render import render_grasp, render_trace
+
+    radius = fingertip_radius(args.radius)
+    cloud, label = _load_source(args)
+    config = PlannerConfig(fingertip_radius=radius, max_rounds=args.max_rounds,
+                           time_budget=args.time_budget, grasp_count=args.grasps)
+    with GraspPlanner(config) as planner:
+        result = planner.plan(cloud, rng=np.random.default_rng(args.seed))
+        surface = planner.prepare(cloud)[0].surface
+    times = result.times
+    print(f'{label}: {len(cloud)} points, {result.unit_count} fingertip units at '
+          f'r = {radius * 1000:.1f} mm')
+    per_round = (times.get('search', 0) + times.get('realization', 0)) / max(result.rounds, 1)
+    print(f'rounds {result.rounds}, {result.evaluations} objective evaluations, '
+          f'{per_round:.3f} s per round; time: ' + ', '.join(
+              f'{name} {value:.3f} s' for name, value in times.items()))
+    if args.json:
+        _write_json(args.json, {'source': label, 'fingertip_radius': radius,
+                                'seed': args.seed, **result.to_dict()})
+        print(f'result: {args.json}')
+    if args.trace and result.trace:
+        os.makedirs(os.path.dirname(os.path.abspath(args.trace)), exist_ok=True)
+        render_trace(result.trace, args.trace, title=f'Algorithm 1 on {label}')
+        print(f'trace: {args.trace}')
+    if not result.success:
+        print(f'no grasp: {result.reason}', file=sys.stderr)
+        return 1
+    for rank, grasp in enumerate(result.grasps):
+        print(f'grasp {rank + 1}: Q {grasp.quality:.4f}, R {grasp.residual:.3f}, '
+              f'contact error {grasp.contact_error * 1000:.1f} mm, palm at '
+              f'{np.round(grasp.position, 3).tolist()} orientation_xyzw '
+              f'{np.round(grasp.quat_xyzw, 3).tolist()} in "{grasp.frame_id}"')
+    if args.image:
+        os.makedirs(os.path.dirname(os.path.abspath(args.image)), exist_ok=True)
+        render_grasp(surface, result.grasp, args.image,
+                     title=f'{label}: Q {result.grasp.quality:.3f}, {result.rounds} rounds')
+        print(f'picture: {args.image}')
+    return 0
+
+
 def _command_demo(args) -> int:
     args.object, args.cloud, args.partial, args.noise = 'bunny', None, False, 0.0
-    args.image = os.path.join(args.out, 'bunny_fingertip_space.png')
-    return _command_space(args)
+    args.image = os.path.join(args.out, 'bunny_grasp.png')
+    args.trace = os.path.join(args.out, 'bunny_trace.png')
+    args.json = os.path.join(args.out, 'bunny_grasp.json')
+    args.max_rounds, args.time_budget, args.grasps = 20, 30.0, 1
+    return _command_plan(args)
 
 
 def _command_objects(args) -> int:
@@ -96,8 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('-v', '--verbose', action='store_true', help='log debug messages')
     commands = parser.add_subparsers(dest='command', required=True)
 
-    demo = commands.add_parser('demo', help='the built-in example: the bunny\'s fingertip space')
-    demo.add_argument('--out', default='out', help='folder for the pictures (default out/)')
+    demo = commands.add_parser('demo', help='the built-in example: plan a grasp on the bunny')
+    demo.add_argument('--out', default='out', help='folder for the results (default out/)')
     demo.add_argument('--radius', default='r1', help='r1, r2 or metres')
     demo.add_argument('--seed', type=int, default=0)
     demo.set_defaults(handler=_command_demo)
@@ -106,6 +161,19 @@ def build_parser() -> argparse.ArgumentParser:
     _add_source_arguments(space)
     space.add_argument('--image', default=None, metavar='PATH', help='write a PNG picture')
     space.set_defaults(handler=_command_space)
+
+    plan = commands.add_parser('plan', help='plan a precision grasp')
+    _add_source_arguments(plan)
+    plan.add_argument('--json', default=None, metavar='PATH', help='write the result as JSON')
+    plan.add_argument('--image', default=None, metavar='PATH',
+                      help='write a PNG of the hand grasping the object')
+    plan.add_argument('--trace', default=None, metavar='PATH',
+                      help='write a PNG plot of Psi, Q and R over the iterations')
+    plan.add_argument('--grasps', type=int, default=1, metavar='K',
+                      help='collect the K best distinct grasps (default 1)')
+    plan.add_argument('--max-rounds', type=int, default=20, help='restarts of Algorithm 1')
+    plan.add_argument('--time-budget', type=float, default=10.0, metavar='SECONDS')
+    plan.set_defaults(handler=_command_plan)
 
     objects = commands.add_parser('objects', help='list the built-in objects')
     objects.set_defaults(handler=_command_objects)

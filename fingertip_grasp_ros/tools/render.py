@@ -49,3 +49,117 @@ def render_fingertip_space(cloud: PointCloud, hierarchy: FingertipHierarchy, pat
     figure.tight_layout()
     figure.savefig(path)
     plt.close(figure)
+
+
+def _look_at_views(contacts: np.ndarray, palm_position: np.ndarray):
+    """Two camera directions that show the contacts: along the normal of their plane (from the
+    side away from the palm's wrist) and 60 degrees around the contacts' centroid from it."""
+    centre = contacts.mean(axis=0)
+    normal = np.cross(contacts[1] - contacts[0], contacts[2] - contacts[0])
+    norm = np.linalg.norm(normal)
+    normal = normal / norm if norm > 1e-9 else np.array([0.0, 0.0, 1.0])
+    if np.dot(normal, palm_position - centre) < 0:
+        normal = -normal
+    side = np.cross(normal, [0.0, 0.0, 1.0])
+    if np.linalg.norm(side) < 1e-6:
+        side = np.array([1.0, 0.0, 0.0])
+    side /= np.linalg.norm(side)
+    tilted = np.cos(np.pi / 3) * normal + np.sin(np.pi / 3) * side
+    return centre, [normal, tilted]
+
+
+def render_grasp(mesh, grasp, path: str, title: str = '', size=(480, 400),
+                 urdf_path: str | None = None) -> None:
+    """Write a PNG of the hand at ``grasp`` on ``mesh`` (object frame), drawn headless with
+    pybullet's TinyRenderer from two views; realised contacts in red.
+
+    Parameters
+    ----------
+    mesh : TriangleMesh
+        The object (or its reconstructed surface), in the grasp's frame.
+    grasp : Grasp
+    path : str
+    title : str
+    size : (width, height)
+        Pixels of each view.
+    """
+    import pybullet
+    from PIL import Image, ImageDraw
+
+    from fingertip_grasp_ros.core.hand import BarrettHand
+
+    with BarrettHand(urdf_path) as hand:
+        client = hand.client
+        hand.set_joint_positions(grasp.joint_positions)
+        hand.set_pose(grasp.position, grasp.quat_xyzw)
+        visual = pybullet.createVisualShape(
+            pybullet.GEOM_MESH, vertices=mesh.vertices.tolist(),
+            indices=mesh.triangles.reshape(-1).tolist(), rgbaColor=[0.85, 0.7, 0.45, 1.0],
+            physicsClientId=client)
+        pybullet.createMultiBody(0, -1, visual, physicsClientId=client)
+        marker = pybullet.createVisualShape(pybullet.GEOM_SPHERE, radius=0.005,
+                                            rgbaColor=[0.9, 0.1, 0.1, 1.0],
+                                            physicsClientId=client)
+        for contact in grasp.contacts:
+            pybullet.createMultiBody(0, -1, marker, basePosition=contact.tolist(),
+                                     physicsClientId=client)
+        centre, directions = _look_at_views(grasp.contacts, grasp.position)
+        extent = float(np.max(mesh.vertices.max(axis=0) - mesh.vertices.min(axis=0)))
+        distance = 1.2 * max(extent, 0.25)
+        width, height = size
+        views = []
+        for direction in directions:
+            up = np.array([0.0, 0.0, 1.0]) if abs(direction[2]) < 0.95 else np.array([1.0, 0, 0])
+            view = pybullet.computeViewMatrix((centre + distance * direction).tolist(),
+                                              centre.tolist(), up.tolist(),
+                                              physicsClientId=client)
+            projection = pybullet.computeProjectionMatrixFOV(45, width / height, 0.01, 10,
+                                                             physicsClientId=client)
+            _, _, rgba, _, _ = pybullet.getCameraImage(
+                width, height, view, projection, renderer=pybullet.ER_TINY_RENDERER,
+                lightDirection=(centre + distance * direction).tolist(),
+                physicsClientId=client)
+            views.append(np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[..., :3])
+    picture = Image.fromarray(np.concatenate(views, axis=1))
+    if title:
+        banner = Image.new('RGB', (picture.width, 24), (255, 255, 255))
+        ImageDraw.Draw(banner).text((6, 5), title, fill=(0, 0, 0))
+        stacked = Image.new('RGB', (picture.width, picture.height + 24))
+        stacked.paste(banner, (0, 0))
+        stacked.paste(picture, (0, 24))
+        picture = stacked
+    picture.save(path)
+
+
+def render_trace(trace, path: str, title: str = '') -> None:
+    """Write a PNG plot of Psi, Q and R over Algorithm 1's iterations (paper Fig. 13), with the
+    levels marked.
+
+    Parameters
+    ----------
+    trace : list of (level, psi, quality, residual)
+    """
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    trace = np.asarray(trace, dtype=float).reshape(-1, 4)
+    figure, ax = plt.subplots(figsize=(8, 4), dpi=100)
+    steps = np.arange(len(trace))
+    ax.plot(steps, trace[:, 1], label='Psi = Q + beta R (- gamma D)')
+    ax.plot(steps, trace[:, 2], label='Q (search cones)')
+    ax.plot(steps, trace[:, 3], label='R')
+    changes = np.flatnonzero(np.diff(trace[:, 0]) != 0) + 1
+    for change in changes:
+        ax.axvline(change, color='0.6', linestyle=':', linewidth=1)
+    for start, stop in zip(np.r_[0, changes], np.r_[changes, len(trace)]):
+        if stop > start:
+            ax.text(0.5 * (start + stop), 1.0, f'level {int(trace[start, 0])}', ha='center',
+                    va='bottom', transform=ax.get_xaxis_transform(), fontsize=8)
+    ax.set_xlabel('iteration')
+    ax.set_ylabel('value')
+    ax.legend(loc='lower right', fontsize=8)
+    ax.set_title(title, fontsize=9, pad=14)
+    figure.tight_layout()
+    figure.savefig(path)
+    plt.close(figure)

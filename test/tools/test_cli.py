@@ -34,3 +34,30 @@ def test_console_script_is_installed():
     script = Path(sys.executable).with_name('fingertip-grasp')
     result = subprocess.run([str(script), '--help'], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0 and 'space' in result.stdout and 'demo' in result.stdout
+
+
+def test_plan_writes_json_picture_and_trace(tmp_path, capsys, manifold):
+    import json
+    paths = {name: tmp_path / f'{name}.{ext}' for name, ext in
+             (('json', 'json'), ('image', 'png'), ('trace', 'png'))}
+    code = main(['plan', '--object', 'milk_box', '--radius', 'r2', '--seed', '3',
+                 '--max-rounds', '40', '--time-budget', '60',
+                 *[item for name, path in paths.items() for item in (f'--{name}', str(path))]])
+    out = capsys.readouterr().out
+    assert code == 0, out
+    record = json.loads(paths['json'].read_text())
+    assert record['success'] and record['rounds'] >= 1 and record['fingertip_units'] > 3
+    grasp = record['grasps'][0]
+    assert len(grasp['joint_names']) == len(grasp['joint_positions']) == 8
+    assert len(grasp['pose']['orientation_xyzw']) == 4 and grasp['pose']['frame_id'] == 'object'
+    assert grasp['quality'] > 0 and len(grasp['contacts']) == 3
+    for name in ('image', 'trace'):
+        assert paths[name].read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+    assert 'grasp 1: Q' in out
+
+
+def test_plan_exit_status_1_without_units_and_2_on_bad_input(capsys):
+    assert main(['plan', '--object', 'milk_box', '--radius', '0.09']) == 1
+    err = capsys.readouterr().err
+    assert 'no fingertip units' in err
+    assert main(['plan', '--object', 'milk_box', '--noise', '-1']) == 2

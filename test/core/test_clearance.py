@@ -1,0 +1,31 @@
+import numpy as np
+from numpy.testing import assert_allclose
+from scipy.spatial.transform import Rotation
+
+from fingertip_grasp_ros.core.clearance import PALM_TOP, align_pads, palm_intrusion
+
+
+def test_alignment_recovers_a_known_hand_pose(rng):
+    pads = np.array([[-0.03, 0.0, 0.15], [0.03, 0.0, 0.15], [0.0, 0.06, 0.15]])
+    pad_normals = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, -1.0, 0]])
+    true_rotation = Rotation.random(random_state=1)
+    true_translation = np.array([0.2, -0.1, 0.3])
+    contacts = true_rotation.apply(pads) + true_translation
+    outward = -true_rotation.apply(pad_normals)  # pads press into the object
+    rotations, translations = align_pads(contacts, outward, pads[None], pad_normals[None], 0.02)
+    assert_allclose(rotations[0], true_rotation.as_matrix(), atol=1e-9)
+    assert_allclose(translations[0], true_translation, atol=1e-9)
+    assert_allclose(np.linalg.det(rotations[0]), 1.0)
+
+
+def test_palm_intrusion_measures_depth_below_the_knuckles():
+    identity, origin = np.eye(3)[None], np.zeros((1, 3))
+    above = np.array([[0.0, 0.0, PALM_TOP + 0.01]])          # between the fingers: fine
+    beside = np.array([[0.2, 0.0, 0.05]])                     # outside the palm's radius
+    inside = np.array([[0.01, 0.0, PALM_TOP - 0.02]])         # 2 cm into the palm
+    assert palm_intrusion(above, identity, origin)[0] == 0
+    assert palm_intrusion(beside, identity, origin)[0] == 0
+    assert_allclose(palm_intrusion(np.vstack([above, inside]), identity, origin)[0], 0.02)
+    moved = palm_intrusion(inside + [0, 0, 1.0], identity, np.array([[0, 0, 1.0]]))
+    assert_allclose(moved[0], 0.02)
+    assert palm_intrusion(np.zeros((0, 3)), identity, origin).shape == (1,)
