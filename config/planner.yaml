@@ -1,0 +1,75 @@
+# planner_node parameters with their defaults (generated from PlannerConfig; the test
+# test/ros/test_parameters.py checks this file against the code).
+# Use: ros2 run fingertip_grasp_ros planner_node --ros-args --params-file <this file>
+planner_node:
+  ros__parameters:
+    # fingertip pad radius r (Barrett r1 = 0.0115, r2 = 0.026); a number in (0.002, 0.1] m
+    fingertip_radius: 0.0115
+    # Coulomb friction coefficient mu; a number in [0, 5]
+    friction: 0.5
+    # edges of each linearised friction cone for the reported Q; an integer in [3, 64]
+    cone_edges: 8
+    # cone edges while searching (4 is a conservative, faster bound); an integer in [3, 64]
+    search_cone_edges: 4
+    # Algorithm 1 refinement steps per level (paper: 100); an integer in [1, 100000]
+    max_iterations: 100
+    # T of the acceptance probability, Eq. 6; a number in (0, 10]
+    temperature: 0.01
+    # -beta of Psi = Q + beta R (paper: 0.4); a number in [0, 100]
+    reachability_weight: 0.4
+    # gamma: Psi penalty per metre of palm intrusion (0: the paper's Psi); a number in [0, 10000] 1/m
+    clearance_weight: 100.0
+    # nearest reachability samples considered per hypothesis; an integer in [1, 1000]
+    clearance_candidates: 8
+    # metres of pad error that weigh like one unit of normal error; a number in [0, 1] m
+    normal_weight: 0.02
+    # children combinations tried per extension step; an integer in [1, 100000]
+    max_extension_candidates: 512
+    # hierarchy levels below the root (paper: 4); an integer in [1, 8]
+    levels: 4
+    # cells at the coarsest searched level (paper: 20); an integer in [2, 1000]
+    top_cells: 20
+    # weight of normals against positions in the clustering, in object sizes; a number in [0, 10] object sizes
+    alpha: 1.0
+    # fingertip unit filter: mean normal deviation limit; a number in (0, 90) deg
+    max_normal_deviation_deg: 25.0
+    # fingertip unit filter: RMS distance from the plane, in r; a number in (0, 1) r
+    max_planarity: 0.1
+    # realisation descent evaluations per variable; an integer in [1, 1000]
+    descent_iterations: 20
+    # flexion each finger opens by before closing; a number in [0, 2.44] rad
+    preshape_opening: 0.25
+    # joint increment when closing; a number in (0, 0.5] rad
+    close_step: 0.05
+    # largest reachability residual accepted; a number in (0, 100]
+    max_residual: 1.0
+    # how far inside the surface the descent aims the pads; a number in [0, 0.05] m
+    squeeze: 0.005
+    # flexion kept free below the joint limit in the descent; a number in [0, 1] rad
+    closing_reserve: 0.3
+    # reachability samples tried when aligning the hand; an integer in [1, 1000]
+    candidate_samples: 16
+    # Q the realised contacts must exceed; a number in [0, 1]
+    min_quality: 0.001
+    # distance palm, knuckles and proximal links must keep from the object; a number in [0, 0.05] m
+    body_clearance: 0.001
+    # samples of the reachability manifold (read-only); an integer in [10, 1e+07] (read-only)
+    reachability_samples: 20000
+    # restarts of Algorithm 1 before giving up; an integer in [1, 10000]
+    max_rounds: 20
+    # seconds of restarts before giving up; a number in (0, 3600] s
+    time_budget: 10.0
+    # k best distinct grasps published on grasp/candidates; an integer in [1, 100]
+    grasp_count: 1
+    # spacing of the object points for the palm clearance; a number in [0.001, 0.05] m
+    obstacle_voxel: 0.006
+    # plan every new cloud as it arrives (latest wins)
+    auto_plan: true
+    # seconds a plan may take before it stops with a timeout; a number in (0, 3600] s
+    plan_timeout: 20.0
+    # clouds with more points (height x width) are rejected unread; an integer in [1, 5e+07]
+    max_points: 2000000
+    # clouds older than this (by header stamp, node clock) are rejected; 0: off; a number in [0, 1e+06] s
+    max_cloud_age: 0.0
+    # seed of the planner's random generator; -1: fresh entropy per plan; an integer in [-1, 2.14748e+09]
+    seed: -1

@@ -1,0 +1,138 @@
+"""Planner results as ROS messages: PoseStamped, JointState, PoseArray, MarkerArray.
+
+Everything is stamped with the cloud's header and expressed in the cloud's frame. Nothing
+non-finite is ever written: :func:`check_finite_grasp` refuses a grasp that would need it.
+"""
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import Point, Pose, PoseArray, PoseStamped, Quaternion, Vector3
+from sensor_msgs.msg import JointState
+from std_msgs.msg import ColorRGBA, Header
+from visualization_msgs.msg import Marker, MarkerArray
+
+from fingertip_grasp_ros.core.planner import Grasp
+
+_CONTACT_RGBA = (0.9, 0.1, 0.1, 1.0)
+_CONE_RGBA = (0.95, 0.6, 0.1, 0.35)
+_HAND_RGBA = (0.35, 0.35, 0.4, 0.6)
+
+
+def check_finite_grasp(grasp: Grasp) -> None:
+    """Raise ValueError when a grasp has a non-finite pose, joint or contact value."""
+    for name in ('joint_positions', 'position', 'quat_xyzw', 'contacts', 'contact_normals'):
+        if not np.all(np.isfinite(getattr(grasp, name))):
+            raise ValueError(f'grasp has non-finite {name}')
+    if not abs(np.linalg.norm(grasp.quat_xyzw) - 1.0) < 1e-6:
+        raise ValueError('grasp orientation is not a unit quaternion')
+
+
+def _pose(position, quat_xyzw) -> Pose:
+    quat = np.asarray(quat_xyzw, dtype=float)
+    quat = quat / np.linalg.norm(quat)
+    return Pose(position=Point(x=float(position[0]), y=float(position[1]),
+                               z=float(position[2])),
+                orientation=Quaternion(x=float(quat[0]), y=float(quat[1]), z=float(quat[2]),
+                                       w=float(quat[3])))
+
+
+def _point(p) -> Point:
+    return Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+
+
+def _colour(rgba) -> ColorRGBA:
+    return ColorRGBA(r=float(rgba[0]), g=float(rgba[1]), b=float(rgba[2]), a=float(rgba[3]))
+
+
+def pose_stamped(grasp: Grasp, header: Header) -> PoseStamped:
+    """The palm frame (``palm_link``) of the grasp."""
+    return PoseStamped(header=header, pose=_pose(grasp.position, grasp.quat_xyzw))
+
+
+def joint_state(grasp: Grasp, header: Header) -> JointState:
+    """Every joint of the URDF by name, radians."""
+    return JointState(header=header, name=list(grasp.joint_names),
+                      position=[float(v) for v in grasp.joint_positions])
+
+
+def pose_array(grasps, header: Header) -> PoseArray:
+    """The palm poses of the k best grasps, best first."""
+    return PoseArray(header=header, poses=[_pose(g.position, g.quat_xyzw) for g in grasps])
+
+
+def _cone_triangles(apex, axis, friction: float, height: float, edges: int = 8):
+    """Triangles (3 points each) of a linearised friction cone opening from ``apex`` along
+    ``axis`` (outward: drawn outside the object, where the finger pushes from)."""
+    axis = axis / np.linalg.norm(axis)
+    helper = np.array([1.0, 0, 0]) if abs(axis[0]) < 0.9 else np.array([0, 1.0, 0])
+    t1 = np.cross(axis, helper)
+    t1 /= np.linalg.norm(t1)
+    t2 = np.cross(axis, t1)
+    angles = 2 * np.pi * np.arange(edges + 1) / edges
+    rim = [apex + height * (axis + friction * (np.cos(a) * t1 + np.sin(a) * t2))
+           for a in angles]
+    return [p for k in range(edges) for p in (apex, rim[k], rim[k + 1])]
+
+
+def marker_array(grasp: Grasp, header: Header, friction: float, unit_positions=None,
+                 unit_labels=None, hand_geometry=(), scale: float = 0.02) -> MarkerArray:
+    """Markers of one grasp, namespaced for RViz.
+
+    Parameters
+    ----------
+    grasp : Grasp
+    header : std_msgs/Header
+    friction : float
+        mu, for the cone's opening.
+    unit_positions : ndarray, shape (M, 3), optional
+        Fingertip units, drawn as points coloured by ``unit_labels`` (top-level cell).
+    unit_labels : ndarray of int, shape (M,), optional
+    hand_geometry : list of (link, kind, dimensions, position, quat_xyzw)
+        The hand's collision boxes at the grasp
+        (:meth:`~fingertip_grasp_ros.core.hand.BarrettHand.collision_geometry`).
+    scale : float
+        Length of normals and cones, metres.
+    """
+    markers = [Marker(header=header, ns='', id=0, action=Marker.DELETEALL)]
+
+    def add(ns, kind, **fields):
+        marker = Marker(header=header, ns=ns, id=len(markers), type=kind, action=Marker.ADD,
+                        **fields)
+        marker.pose.orientation.w = 1.0
+        markers.append(marker)
+        return marker
+
+    add('contacts', Marker.SPHERE_LIST, scale=Vector3(x=0.008, y=0.008, z=0.008),
+        color=_colour(_CONTACT_RGBA), points=[_point(p) for p in grasp.contacts])
+    normals = []
+    for p, n in zip(grasp.contacts, grasp.contact_normals):
+        normals += [_point(p), _point(p + scale * n)]
+    add('contact_normals', Marker.LINE_LIST, scale=Vector3(x=0.002, y=0.0, z=0.0),
+        color=_colour(_CONTACT_RGBA), points=normals)
+    cones = [t for p, n in zip(grasp.contacts, grasp.contact_normals)
+             for t in _cone_triangles(p, n, friction, scale)]
+    add('friction_cones', Marker.TRIANGLE_LIST, scale=Vector3(x=1.0, y=1.0, z=1.0),
+        color=_colour(_CONE_RGBA), points=[_point(p) for p in cones])
+    if unit_positions is not None and len(unit_positions):
+        import matplotlib
+        palette = matplotlib.colormaps['tab20']
+        labels = np.zeros(len(unit_positions), int) if unit_labels is None else unit_labels
+        add('fingertip_units', Marker.POINTS, scale=Vector3(x=0.003, y=0.003, z=0.0),
+            color=_colour((1, 1, 1, 1)), points=[_point(p) for p in unit_positions],
+            colors=[_colour(palette(int(label) % 20)) for label in labels])
+    for link, kind, dimensions, position, quat in hand_geometry:
+        if kind == 'box':
+            size = Vector3(x=float(dimensions[0]), y=float(dimensions[1]),
+                           z=float(dimensions[2]))
+            marker = add('hand', Marker.CUBE, scale=size, color=_colour(_HAND_RGBA))
+        elif kind == 'cylinder':
+            diameter = 2 * float(dimensions[1])
+            marker = add('hand', Marker.CYLINDER, color=_colour(_HAND_RGBA),
+                         scale=Vector3(x=diameter, y=diameter, z=float(dimensions[0])))
+        else:
+            diameter = 2 * float(dimensions[0])
+            marker = add('hand', Marker.SPHERE, color=_colour(_HAND_RGBA),
+                         scale=Vector3(x=diameter, y=diameter, z=diameter))
+        marker.pose = _pose(position, quat)
+        marker.text = link
+    return MarkerArray(markers=markers)

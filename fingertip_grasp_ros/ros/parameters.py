@@ -1,0 +1,149 @@
+"""ROS parameters derived from :class:`~fingertip_grasp_ros.core.planner.PlannerConfig`.
+
+One declaration per config field, with the field's default, unit and range in its
+descriptor, plus the node's own parameters (:data:`NODE_PARAMETERS`). Validation goes through
+the same dataclass (:func:`validated_config`), so the node and the core can never disagree on
+what is valid; rclpy's own range check is a first line, ours also rejects NaN/Inf and open
+bounds.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+
+from rcl_interfaces.msg import (
+    FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType)
+
+from fingertip_grasp_ros.core.planner import PlannerConfig
+from fingertip_grasp_ros.core.tunables import Range
+
+#: Config fields that cannot change at run time (the reachability manifold is built once).
+READ_ONLY = frozenset({'reachability_samples'})
+
+_DESCRIPTIONS = {
+    'fingertip_radius': 'fingertip pad radius r (Barrett r1 = 0.0115, r2 = 0.026)',
+    'friction': 'Coulomb friction coefficient mu',
+    'cone_edges': 'edges of each linearised friction cone for the reported Q',
+    'search_cone_edges': 'cone edges while searching (4 is a conservative, faster bound)',
+    'max_iterations': 'Algorithm 1 refinement steps per level (paper: 100)',
+    'temperature': 'T of the acceptance probability, Eq. 6',
+    'reachability_weight': '-beta of Psi = Q + beta R (paper: 0.4)',
+    'clearance_weight': 'gamma: Psi penalty per metre of palm intrusion (0: the paper\'s Psi)',
+    'clearance_candidates': 'nearest reachability samples considered per hypothesis',
+    'normal_weight': 'metres of pad error that weigh like one unit of normal error',
+    'max_extension_candidates': 'children combinations tried per extension step',
+    'levels': 'hierarchy levels below the root (paper: 4)',
+    'top_cells': 'cells at the coarsest searched level (paper: 20)',
+    'alpha': 'weight of normals against positions in the clustering, in object sizes',
+    'max_normal_deviation_deg': 'fingertip unit filter: mean normal deviation limit',
+    'max_planarity': 'fingertip unit filter: RMS distance from the plane, in r',
+    'descent_iterations': 'realisation descent evaluations per variable',
+    'preshape_opening': 'flexion each finger opens by before closing',
+    'close_step': 'joint increment when closing',
+    'max_residual': 'largest reachability residual accepted',
+    'squeeze': 'how far inside the surface the descent aims the pads',
+    'closing_reserve': 'flexion kept free below the joint limit in the descent',
+    'candidate_samples': 'reachability samples tried when aligning the hand',
+    'min_quality': 'Q the realised contacts must exceed',
+    'body_clearance': 'distance palm, knuckles and proximal links must keep from the object',
+    'reachability_samples': 'samples of the reachability manifold (read-only)',
+    'max_rounds': 'restarts of Algorithm 1 before giving up',
+    'time_budget': 'seconds of restarts before giving up',
+    'grasp_count': 'k best distinct grasps published on grasp/candidates',
+    'obstacle_voxel': 'spacing of the object points for the palm clearance',
+}
+
+
+@dataclass(frozen=True)
+class NodeParameter:
+    """A parameter of the node itself (not of the planner)."""
+
+    name: str
+    default: object
+    valid: Range | None
+    description: str
+
+
+NODE_PARAMETERS = (
+    NodeParameter('auto_plan', True, None,
+                  'plan every new cloud as it arrives (latest wins)'),
+    NodeParameter('plan_timeout', 20.0, Range(0, 3600, low_open=True, unit='s'),
+                  'seconds a plan may take before it stops with a timeout'),
+    NodeParameter('max_points', 2_000_000, Range(1, 50_000_000, integer=True),
+                  'clouds with more points (height x width) are rejected unread'),
+    NodeParameter('max_cloud_age', 0.0, Range(0, 1e6, unit='s'),
+                  'clouds older than this (by header stamp, node clock) are rejected; 0: off'),
+    NodeParameter('seed', -1, Range(-1, 2 ** 31 - 1, integer=True),
+                  'seed of the planner\'s random generator; -1: fresh entropy per plan'),
+)
+
+
+def _descriptor(name: str, default, valid: Range | None, description: str,
+                read_only: bool = False) -> ParameterDescriptor:
+    text = description + (f'; {valid.describe()}' if valid is not None else '')
+    descriptor = ParameterDescriptor(name=name, description=text, read_only=read_only)
+    if isinstance(default, bool):
+        descriptor.type = ParameterType.PARAMETER_BOOL
+    elif isinstance(default, int):
+        descriptor.type = ParameterType.PARAMETER_INTEGER
+        if valid is not None:
+            descriptor.integer_range = [IntegerRange(
+                from_value=int(math.ceil(valid.low)), to_value=int(math.floor(valid.high)),
+                step=1)]
+    else:
+        descriptor.type = ParameterType.PARAMETER_DOUBLE
+        if valid is not None:
+            descriptor.floating_point_range = [FloatingPointRange(
+                from_value=float(valid.low), to_value=float(valid.high), step=0.0)]
+    return descriptor
+
+
+def parameter_declarations(config: PlannerConfig = PlannerConfig()):
+    """``(name, default, ParameterDescriptor)`` for every planner field and node parameter."""
+    declarations = []
+    for item in fields(PlannerConfig):
+        declarations.append((item.name, getattr(config, item.name), _descriptor(
+            item.name, item.default, item.metadata['range'],
+            _DESCRIPTIONS.get(item.name, item.name.replace('_', ' ')),
+            item.name in READ_ONLY)))
+    for parameter in NODE_PARAMETERS:
+        declarations.append((parameter.name, parameter.default, _descriptor(
+            parameter.name, parameter.default, parameter.valid, parameter.description)))
+    return declarations
+
+
+def _coerce(default, value):
+    """ROS gives an integer parameter for a double field only if a user typed '1': accept it
+    for doubles; everything else must match the declared type."""
+    if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def validated_config(config: PlannerConfig, changes: dict) -> PlannerConfig:
+    """``config`` with ``changes`` (name -> value) applied, or ValueError naming the bad one."""
+    planner_names = {item.name: item for item in fields(PlannerConfig)}
+    updates = {}
+    for name, value in changes.items():
+        if name not in planner_names:
+            continue
+        default = planner_names[name].default
+        value = _coerce(default, value)
+        if type(value) is not type(default):
+            raise ValueError(f'{name} must be a {type(default).__name__}, got '
+                             f'{type(value).__name__} {value!r}')
+        updates[name] = value
+    return replace(config, **updates)  # __post_init__ checks every range
+
+
+def validate_node_parameter(name: str, value) -> None:
+    """Raise ValueError when a node parameter's value is of the wrong type or out of range."""
+    for parameter in NODE_PARAMETERS:
+        if parameter.name != name:
+            continue
+        value = _coerce(parameter.default, value)
+        if type(value) is not type(parameter.default):
+            raise ValueError(f'{name} must be a {type(parameter.default).__name__}, got '
+                             f'{type(value).__name__} {value!r}')
+        if parameter.valid is not None and not parameter.valid.contains(value):
+            raise ValueError(f'{name} must be {parameter.valid.describe()}, got {value!r}')
