@@ -1,5 +1,5 @@
-# planner_node parameters with their defaults (generated from PlannerConfig; the test
-# test/ros/test_parameters.py checks this file against the code).
+# planner_node parameters with their defaults, generated from PlannerConfig by
+# scripts/generate_interface_files.py (test/ros/test_parameters.py checks it).
 # Use: ros2 run fingertip_grasp_ros planner_node --ros-args --params-file <this file>
 planner_node:
   ros__parameters:
@@ -20,7 +20,7 @@ planner_node:
     # gamma: Psi penalty per metre of palm intrusion (0: the paper's Psi); a number in [0, 10000] 1/m
     clearance_weight: 100.0
     # nearest reachability samples considered per hypothesis; an integer in [1, 1000]
-    clearance_candidates: 8
+    clearance_candidates: 4
     # metres of pad error that weigh like one unit of normal error; a number in [0, 1] m
     normal_weight: 0.02
     # children combinations tried per extension step; an integer in [1, 100000]

@@ -74,7 +74,7 @@ class SearchConfig:
     max_extension_candidates: int = tunable(512, 1, 100000)
     search_cone_edges: int = tunable(4, 3, 64)
     clearance_weight: float = tunable(100.0, 0, 10000, unit='1/m')
-    clearance_candidates: int = tunable(8, 1, 1000)
+    clearance_candidates: int = tunable(4, 1, 1000)
     normal_weight: float = tunable(0.02, 0, 1, unit='m')
 
     def __post_init__(self):

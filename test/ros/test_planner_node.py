@@ -39,9 +39,15 @@ def call(client, timeout=120.0):
     return future.result()
 
 
-def optical_cloud_message(view, stamp, frame='camera_depth_optical'):
+def optical_cloud_message(view, stamp, frame='camera_depth_optical', dense=False):
+    """The view in the camera's optical frame: organised 640x480 with NaN holes, or (dense)
+    only its valid points."""
     points = view.points_optical().reshape(-1, 3)
-    message = to_ros_message(pack_cloud(points, organized_shape=view.points.shape[:2]), frame)
+    if dense:
+        message = to_ros_message(pack_cloud(points[np.isfinite(points).all(axis=1)]), frame)
+    else:
+        message = to_ros_message(pack_cloud(points, organized_shape=view.points.shape[:2]),
+                                 frame)
     message.header.stamp = stamp
     return message
 

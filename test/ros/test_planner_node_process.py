@@ -1,0 +1,117 @@
+"""planner_node as its own process, driven from this one over a private ROS domain."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.qos import qos_profile_sensor_data
+from geometry_msgs.msg import PoseStamped
+from sensor_msgs.msg import JointState, PointCloud2
+from std_srvs.srv import Trigger
+from visualization_msgs.msg import MarkerArray
+
+from fingertip_grasp_ros.core.hand import JOINT_NAMES
+from fingertip_grasp_ros.ros.planner_node import RESULT_QOS
+
+from test_planner_node import PARTIAL_VIEW_PARAMETERS, call, optical_cloud_message, wait_for
+
+NODE = Path(sys.executable).with_name('planner_node')
+
+
+def start_node(*ros_arguments):
+    parameters = [item for p in PARTIAL_VIEW_PARAMETERS
+                  for item in ('-p', f'{p.name}:={str(p.value).lower() if isinstance(p.value, bool) else p.value}')]
+    return subprocess.Popen([str(NODE), '--ros-args', *parameters, *ros_arguments],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=dict(os.environ))
+
+
+def stop(process, sig=signal.SIGINT, timeout=10.0):
+    process.send_signal(sig)
+    try:
+        return process.wait(timeout)
+    finally:
+        if process.poll() is None:
+            process.kill()
+
+
+@pytest.fixture
+def node_process(manifold):
+    process = start_node('-p', 'auto_plan:=false', '-r', 'points:=/camera/depth/points')
+    try:
+        yield process
+    finally:
+        if process.poll() is None:
+            stop(process)
+
+
+def test_separate_process_plans_a_published_partial_view(node_process, ros_context, spin,
+                                                         bunny_partial_view):
+    client = spin(rclpy.create_node('test_driver', context=ros_context))
+    publisher = client.create_publisher(PointCloud2, '/camera/depth/points',
+                                        qos_profile_sensor_data)
+    received = {}
+    for topic, kind in (('/grasp/pose', PoseStamped), ('/grasp/joint_states', JointState),
+                        ('/grasp/markers', MarkerArray)):
+        client.create_subscription(kind, topic, lambda m, t=topic: received.setdefault(t, m),
+                                   RESULT_QOS)
+    assert wait_for(lambda: publisher.get_subscription_count() > 0, 60.0), \
+        'the node never subscribed to the remapped topic'
+    stamp = client.get_clock().now().to_msg()
+    # The view's valid points only (27 000, 0.3 MB): a whole 640x480 frame (3.7 MB) exceeds
+    # Fast DDS's default shared-memory segment and best-effort UDP fragments get lost between
+    # processes (msg_docs/planner_node.md, "Large clouds").
+    message = optical_cloud_message(bunny_partial_view, stamp, dense=True)
+    service = client.create_client(Trigger, '/plan_grasp')
+    for _ in range(20):  # sensor-data QoS is best effort: resend until the node has one
+        publisher.publish(message)
+        time.sleep(0.5)
+        response = call(service, timeout=180.0)
+        if response.message != 'no cloud received yet':
+            break
+    if not response.success:
+        stop(node_process)
+        pytest.fail(f'{response.message}; node output:\n{node_process.stdout.read()}')
+    assert wait_for(lambda: len(received) == 3, 20.0), sorted(received)
+    pose = received['/grasp/pose']
+    assert pose.header.frame_id == 'camera_depth_optical'
+    values = [pose.pose.position.x, pose.pose.position.y, pose.pose.position.z]
+    assert np.all(np.isfinite(values))
+    q = pose.pose.orientation
+    assert abs(np.linalg.norm([q.x, q.y, q.z, q.w]) - 1.0) < 1e-6
+    joints = received['/grasp/joint_states']
+    assert list(joints.name) == list(JOINT_NAMES) and np.all(np.isfinite(joints.position))
+    assert joints.header.frame_id == 'camera_depth_optical'
+    assert all(m.header.frame_id == 'camera_depth_optical'
+               for m in received['/grasp/markers'].markers)
+    assert stop(node_process) == 0
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_signal_mid_plan_exits_cleanly_within_seconds(manifold, ros_context, spin,
+                                                      bunny_partial_view, sig):
+    process = start_node('-p', 'auto_plan:=true')
+    try:
+        client = spin(rclpy.create_node('test_signaller', context=ros_context))
+        publisher = client.create_publisher(PointCloud2, 'points', qos_profile_sensor_data)
+        assert wait_for(lambda: publisher.get_subscription_count() > 0, 60.0)
+        message = optical_cloud_message(bunny_partial_view, client.get_clock().now().to_msg(),
+                                        dense=True)
+        for _ in range(3):
+            publisher.publish(message)
+            time.sleep(0.3)
+        time.sleep(1.5)  # the worker is now inside a plan of up to 80 rounds
+        started = time.monotonic()
+        code = stop(process, sig, timeout=10.0)
+        output = process.stdout.read()
+        assert code == 0, output
+        assert time.monotonic() - started < 8.0
+        assert 'Traceback' not in output, output
+    finally:
+        if process.poll() is None:
+            process.kill()
