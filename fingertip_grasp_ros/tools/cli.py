@@ -86,13 +86,12 @@ def _write_json(path: str, record: dict) -> None:
 
 def _command_plan(args) -> int:
     from fingertip_grasp_ros.core.fingertip_space import fingertip_radius
-    from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+    from fingertip_grasp_ros.core.planner import GraspPlanner
     from fingertip_grasp_ros.tools.render import render_grasp, render_trace
 
     radius = fingertip_radius(args.radius)
     cloud, label = _load_source(args)
-    config = PlannerConfig(fingertip_radius=radius, max_rounds=args.max_rounds,
-                           time_budget=args.time_budget, grasp_count=args.grasps)
+    config = _planner_config(args, grasp_count=args.grasps)
     with GraspPlanner(config) as planner:
         result = planner.plan(cloud, rng=np.random.default_rng(args.seed))
         surface = planner.prepare(cloud)[0].surface
@@ -127,12 +126,56 @@ def _command_plan(args) -> int:
     return 0
 
 
+def _planner_config(args, **overrides):
+    from fingertip_grasp_ros.core.fingertip_space import fingertip_radius
+    from fingertip_grasp_ros.core.planner import PlannerConfig
+    return PlannerConfig(fingertip_radius=fingertip_radius(args.radius), friction=args.friction,
+                         max_rounds=args.max_rounds, time_budget=args.time_budget, **overrides)
+
+
+def _command_scan(args) -> int:
+    from fingertip_grasp_ros.ros.bags import record_scan
+    from fingertip_grasp_ros.sim.objects import load_object
+    from fingertip_grasp_ros.tools.progress import ProgressBar
+
+    summary = record_scan(load_object(args.object), args.out, args.views,
+                          noise_std=args.noise, storage=args.storage, organized=args.organized,
+                          rng=np.random.default_rng(args.seed),
+                          progress=ProgressBar(f'scanning {args.object}'))
+    print(f'{args.out}: {summary.views} views of {args.object} on /camera/depth/points '
+          f'({"organised 640x480" if args.organized else "valid points only"}, '
+          f'{args.storage}), {min(summary.points)}–{max(summary.points)} points per view')
+    return 0
+
+
+def _command_replay(args) -> int:
+    from fingertip_grasp_ros.ros import bags
+    from fingertip_grasp_ros.tools.progress import ProgressBar
+
+    if args.publish:
+        published = bags.publish_bag(args.bag, topic=args.topic, rate=args.rate, loop=args.loop)
+        print(f'{args.bag}: published {published} clouds')
+        return 0 if published else 1
+    jsonl = args.jsonl or os.path.join(args.out, 'replay.jsonl')
+    out_bag = None if args.no_bag else (args.out_bag or os.path.join(args.out, 'grasps'))
+    summary = bags.replay_offline(args.bag, topic=args.topic, every=args.every,
+                                  jsonl_path=jsonl, out_bag=out_bag,
+                                  config=_planner_config(args), seed=args.seed,
+                                  progress=ProgressBar('planning'))
+    for error in summary.errors:
+        print(error, file=sys.stderr)
+    print(f'{args.bag}: {summary.clouds} clouds, {summary.planned} planned, '
+          f'{summary.successes} grasps, median planning time {summary.median_time:.2f} s; '
+          f'records: {jsonl}' + (f'; grasps bag: {out_bag}' if out_bag else ''))
+    return 0 if summary.planned else 1
+
+
 def _command_demo(args) -> int:
     args.object, args.cloud, args.partial, args.noise = 'bunny', None, False, 0.0
     args.image = os.path.join(args.out, 'bunny_grasp.png')
     args.trace = os.path.join(args.out, 'bunny_trace.png')
     args.json = os.path.join(args.out, 'bunny_grasp.json')
-    args.max_rounds, args.time_budget, args.grasps = 20, 30.0, 1
+    args.max_rounds, args.time_budget, args.grasps, args.friction = 20, 30.0, 1, 0.5
     return _command_plan(args)
 
 
@@ -142,6 +185,13 @@ def _command_objects(args) -> int:
         print(f'{name:10s} {spec.description}')
     print(f'{"random_N":10s} pybullet_data random_urdfs object N (0 … 999), at its URDF scale')
     return 0
+
+
+def _add_planner_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument('--friction', type=float, default=0.5, metavar='MU',
+                        help='Coulomb friction coefficient (default 0.5)')
+    parser.add_argument('--max-rounds', type=int, default=20, help='restarts of Algorithm 1')
+    parser.add_argument('--time-budget', type=float, default=10.0, metavar='SECONDS')
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -171,9 +221,37 @@ def build_parser() -> argparse.ArgumentParser:
                       help='write a PNG plot of Psi, Q and R over the iterations')
     plan.add_argument('--grasps', type=int, default=1, metavar='K',
                       help='collect the K best distinct grasps (default 1)')
-    plan.add_argument('--max-rounds', type=int, default=20, help='restarts of Algorithm 1')
-    plan.add_argument('--time-budget', type=float, default=10.0, metavar='SECONDS')
+    _add_planner_arguments(plan)
     plan.set_defaults(handler=_command_plan)
+
+    scan = commands.add_parser('scan', help='record virtual single-view scans into a rosbag2')
+    scan.add_argument('--object', default='bunny', help='a built-in object')
+    scan.add_argument('--views', type=int, default=8, metavar='K', help='views around it')
+    scan.add_argument('--out', required=True, metavar='BAG', help='the bag folder to create')
+    scan.add_argument('--noise', type=float, default=0.0, metavar='SIGMA')
+    scan.add_argument('--storage', choices=('sqlite3', 'mcap'), default='sqlite3')
+    scan.add_argument('--organized', action='store_true',
+                      help='640x480 organised clouds with NaN holes (default: valid points)')
+    scan.add_argument('--seed', type=int, default=0)
+    scan.set_defaults(handler=_command_scan)
+
+    replay = commands.add_parser('replay', help='plan the clouds of a bag, or publish them')
+    replay.add_argument('bag', help='a rosbag2 folder (sqlite3 or mcap)')
+    replay.add_argument('--topic', default=None,
+                        help='the PointCloud2 topic (default: the only one in the bag)')
+    replay.add_argument('--every', type=int, default=1, metavar='N', help='every N-th cloud')
+    replay.add_argument('--out', default='out/replay', help='folder for the results')
+    replay.add_argument('--jsonl', default=None, metavar='PATH', help='JSON lines results')
+    replay.add_argument('--out-bag', default=None, metavar='BAG', help='output bag folder')
+    replay.add_argument('--no-bag', action='store_true', help='write no output bag')
+    replay.add_argument('--radius', default='r1', help='r1, r2 or metres')
+    replay.add_argument('--seed', type=int, default=0)
+    _add_planner_arguments(replay)
+    replay.add_argument('--publish', action='store_true',
+                        help='play the clouds onto the ROS graph instead (like ros2 bag play)')
+    replay.add_argument('--rate', type=float, default=1.0, help='playback speed factor')
+    replay.add_argument('--loop', action='store_true', help='play again and again')
+    replay.set_defaults(handler=_command_replay)
 
     objects = commands.add_parser('objects', help='list the built-in objects')
     objects.set_defaults(handler=_command_objects)
@@ -187,7 +265,7 @@ def main(argv=None) -> int:
                         format='%(levelname)s %(name)s: %(message)s')
     try:
         return args.handler(args)
-    except (ValueError, FileNotFoundError) as error:
+    except (ValueError, FileNotFoundError) as error:  # BagError is a ValueError
         print(f'fingertip-grasp: error: {error}', file=sys.stderr)
         return 2
 
