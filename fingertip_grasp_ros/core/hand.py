@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import os
 import sys
+import tempfile
 from dataclasses import dataclass
 
 import numpy as np
@@ -267,10 +268,19 @@ class BarrettHand:
         """Make ``mesh`` (world frame) the static collision object, replacing any previous."""
         if self._object is not None:
             pybullet.removeBody(self._object, physicsClientId=self._client)
-        shape = pybullet.createCollisionShape(
-            pybullet.GEOM_MESH, vertices=mesh.vertices.tolist(),
-            indices=mesh.triangles.reshape(-1).tolist(),
-            flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH, physicsClientId=self._client)
+        # Through a temporary OBJ file, not vertex lists: pybullet's Python binding keeps the
+        # memory of list-given meshes for the life of the process (about 1 MiB per cloud
+        # surface, which a long-running node would accumulate).
+        handle, path = tempfile.mkstemp(prefix='fingertip_grasp_', suffix='.obj')
+        try:
+            with os.fdopen(handle, 'w') as obj:
+                np.savetxt(obj, mesh.vertices, fmt='v %.9g %.9g %.9g')
+                np.savetxt(obj, mesh.triangles + 1, fmt='f %d %d %d')
+            shape = pybullet.createCollisionShape(
+                pybullet.GEOM_MESH, fileName=path, flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH,
+                physicsClientId=self._client)
+        finally:
+            os.unlink(path)
         if shape < 0:
             raise ValueError('pybullet could not make a collision shape of the mesh')
         self._object = pybullet.createMultiBody(0, shape, physicsClientId=self._client)

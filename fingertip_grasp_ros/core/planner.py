@@ -252,18 +252,24 @@ class GraspPlanner:
         The hand's URDF; the package's by default.
     manifold : ReachabilityManifold, optional
         Built (or loaded from the cache) on first use when not given.
+    search : callable, optional
+        ``search(objective, rng) -> SearchResult`` run in each round; Algorithm 1
+        (:func:`~fingertip_grasp_ros.core.search.multilevel_search`) by default. The
+        evaluation passes the baselines of :mod:`~fingertip_grasp_ros.core.baselines` here.
 
     Not thread-safe: one planner per thread (each owns a pybullet client). Call :meth:`close`
     (or use it as a context manager) to free the client.
     """
 
     def __init__(self, config: PlannerConfig = PlannerConfig(), urdf_path: str | None = None,
-                 manifold=None):
+                 manifold=None, search=None):
         self.config = config
+        self.search = multilevel_search if search is None else search
         self.urdf_path = urdf_path
         self._manifold = manifold
         self._hand = None
         self._prepared = None
+        self._loaded_surface = None
 
     # -- resources -------------------------------------------------------------------------
     @property
@@ -280,9 +286,11 @@ class GraspPlanner:
         return self._hand
 
     def close(self) -> None:
+        """Free the pybullet client (a later plan makes a new one)."""
         if self._hand is not None:
             self._hand.close()
             self._hand = None
+        self._loaded_surface = None
 
     def __enter__(self):
         return self
@@ -363,7 +371,12 @@ class GraspPlanner:
             result.times['total'] = time.perf_counter() - started
             return result
 
-        self.hand.load_object(prepared.surface)
+        if self._loaded_surface is not prepared.surface:
+            # pybullet does not free a removed concave mesh's memory: a fresh client per new
+            # surface keeps a long-running node's memory flat.
+            self.close()
+            self.hand.load_object(prepared.surface)
+            self._loaded_surface = prepared.surface
         search_config = config.stage(SearchConfig)
         objective = GraspObjective(hierarchy, self.manifold, search_config,
                                    prepared.obstacle_points)
@@ -383,7 +396,7 @@ class GraspPlanner:
                 break
             result.rounds += 1
             start = time.perf_counter()
-            outcome = multilevel_search(objective, rng)
+            outcome = self.search(objective, rng)
             result.times['search'] += time.perf_counter() - start
             if outcome.cells in tried:
                 result.round_reasons.append('the search returned a hypothesis already tried')

@@ -61,6 +61,8 @@ BUILTIN_OBJECTS = {
                         mesh_file='toys/prism.obj'),
     'milk_box': ObjectSpec('milk-carton box, 7 x 7 x 20 cm (generated)',
                            box_size=(0.07, 0.07, 0.20)),
+    'spatula': ObjectSpec('thin flat blade, 18 x 6 x 0.8 cm (generated): our stand-in for '
+                          'the paper\'s Spoon', box_size=(0.18, 0.06, 0.008)),
 }
 
 _RANDOM_URDF = re.compile(r'^random_?(\d{1,3})$')

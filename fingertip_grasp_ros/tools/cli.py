@@ -170,6 +170,29 @@ def _command_replay(args) -> int:
     return 0 if summary.planned else 1
 
 
+def _command_evaluate(args) -> int:
+    from fingertip_grasp_ros.tools import evaluate
+    from fingertip_grasp_ros.tools.progress import ProgressBar
+
+    objects = [name.strip() for name in args.objects.split(',') if name.strip()]
+    radii = [name.strip() for name in args.radius.split(',') if name.strip()]
+    methods = [name.strip() for name in args.methods.split(',') if name.strip()]
+    rows = evaluate.evaluate(objects, radii, args.runs, args.out, methods=methods,
+                             partial=args.partial, noise=args.noise, jobs=args.jobs,
+                             seed=args.seed, friction=args.friction, max_rounds=args.max_rounds,
+                             time_budget=args.time_budget, progress=ProgressBar('evaluating'))
+    print(evaluate.markdown_table(rows), end='')
+    print(f'tables: {os.path.join(args.out, "results.md")}, '
+          f'{os.path.join(args.out, "results.csv")}; runs: {os.path.join(args.out, "runs.jsonl")}')
+    if args.plot:
+        records = evaluate._read_records(os.path.join(args.out, 'runs.jsonl'))
+        evaluate.plot_tolerance(rows, os.path.join(args.out, 'tolerance.png'))
+        for path in [os.path.join(args.out, 'tolerance.png')] + evaluate.render_examples(
+                records, args.out):
+            print(f'picture: {path}')
+    return 0
+
+
 def _command_demo(args) -> int:
     args.object, args.cloud, args.partial, args.noise = 'bunny', None, False, 0.0
     args.image = os.path.join(args.out, 'bunny_grasp.png')
@@ -252,6 +275,22 @@ def build_parser() -> argparse.ArgumentParser:
     replay.add_argument('--rate', type=float, default=1.0, help='playback speed factor')
     replay.add_argument('--loop', action='store_true', help='play again and again')
     replay.set_defaults(handler=_command_replay)
+
+    evaluation = commands.add_parser('evaluate', help="the paper's experiments and baselines")
+    evaluation.add_argument('--objects', default='bunny', help='comma-separated object names')
+    evaluation.add_argument('--runs', type=int, default=100, help='runs per object and radius')
+    evaluation.add_argument('--radius', default='r1,r2', help='comma-separated radii')
+    evaluation.add_argument('--methods', default='hfts,flat,random',
+                            help='hfts (Algorithm 1), flat, random')
+    evaluation.add_argument('--noise', type=float, default=0.0, metavar='SIGMA',
+                            help='plan on a noisy scan (judged on the perfect object)')
+    evaluation.add_argument('--partial', action='store_true', help='plan on a single view')
+    evaluation.add_argument('--jobs', type=int, default=1, help='processes')
+    evaluation.add_argument('--seed', type=int, default=0)
+    evaluation.add_argument('--out', default='out/evaluation', help='results folder (resumes)')
+    evaluation.add_argument('--plot', action='store_true', help='write PNG figures')
+    _add_planner_arguments(evaluation)
+    evaluation.set_defaults(handler=_command_evaluate)
 
     objects = commands.add_parser('objects', help='list the built-in objects')
     objects.set_defaults(handler=_command_objects)

@@ -48,8 +48,10 @@ def spin(ros_context):
 
 @pytest.fixture(scope='session')
 def bunny_partial_view():
-    """An organised 640x480 partial view of the bunny in the camera's optical frame."""
+    """An organised 640x480 partial view of the bunny (camera 30 degrees up, from its side, as
+    `fingertip-grasp scan` records its third view)."""
+    from fingertip_grasp_ros.ros.bags import circling_directions
     from fingertip_grasp_ros.sim.objects import load_object
     from fingertip_grasp_ros.sim.scanner import VirtualDepthSensor
     sensor = VirtualDepthSensor(load_object('bunny'))
-    return sensor.view(rng=np.random.default_rng(0))
+    return sensor.view(circling_directions(8)[2], rng=np.random.default_rng(0))

@@ -15,9 +15,9 @@ from fingertip_grasp_ros.core.hand import JOINT_NAMES
 from fingertip_grasp_ros.ros.planner_node import RESULT_QOS, PlannerNode
 from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_ros_message
 
-#: Planner settings under which the partial bunny view has grasps: a single view shows
-#: normals within ~65 degrees of the camera ray, so mu = 0.5 leaves almost no force-closure
-#: triple (README, "Partial views"); mu = 1 (rubber pads) does.
+#: Planner settings for the partial bunny view: with mu = 1 (rubber pads) its grasps take 2-7
+#: rounds, with mu = 0.5 2-25 (a single view offers few opposing normals; README, "Partial
+#: views"), so tests stay quick and far from their limits.
 PARTIAL_VIEW_PARAMETERS = [Parameter('friction', value=1.0), Parameter('max_rounds', value=80),
                            Parameter('time_budget', value=60.0),
                            Parameter('plan_timeout', value=90.0), Parameter('seed', value=4)]

@@ -1,0 +1,131 @@
+"""Executing a planned grasp on the true object, and judging it (paper Sec. V).
+
+The planner saw a (possibly noisy or partial) scan; execution uses the ground-truth mesh: the
+hand is placed at the planned pose with the planned pre-shape (every finger opened by the
+planner's ``preshape_opening`` from its planned flexion), the fingers close until contact
+(with breakaway), and the grasp is *stable* when all three distal links touch and the realised
+contacts, with the true surface normals there, are force closure (Q > 0).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from fingertip_grasp_ros.core.hand import (
+    FINGERTIP_LINKS, PROXIMAL_LIMITS, BarrettHand, coupled_joints)
+from fingertip_grasp_ros.core.mesh import TriangleMesh, sample_surface
+from fingertip_grasp_ros.core.quality import l1_quality
+
+
+@dataclass(frozen=True)
+class Execution:
+    """What happened when a grasp was executed on the true object.
+
+    Attributes
+    ----------
+    stable : bool
+        All three fingertips touch and their contacts are force closure.
+    quality : float
+        Q of the realised contacts on the true surface (0 when a finger missed).
+    contacts : ndarray, shape (3, 3)
+        Realised contacts (NaN rows for fingers that missed), object frame.
+    other_links : tuple of str
+        Links other than the distal ones that touch the true object.
+    reason : str
+        Why it is not stable ('' when stable).
+    """
+
+    stable: bool
+    quality: float
+    contacts: np.ndarray
+    other_links: tuple
+    reason: str
+
+
+class TrueObject:
+    """The ground-truth mesh of an object, loaded into one hand, with its surface normals.
+
+    Parameters
+    ----------
+    mesh : TriangleMesh
+        Object frame.
+    hand : BarrettHand
+        Loaded with the mesh here; keep it for this object only.
+    normal_samples : int
+        Surface samples for the normal lookup.
+    """
+
+    def __init__(self, mesh: TriangleMesh, hand: BarrettHand, normal_samples: int = 60000,
+                 rng: np.random.Generator | None = None):
+        self.mesh, self.hand = mesh, hand
+        hand.load_object(mesh)
+        points, normals = sample_surface(mesh, normal_samples, rng or np.random.default_rng(0))
+        self._tree, self._normals = cKDTree(points), normals
+        self.centroid = points.mean(axis=0)
+        self.torque_scale = float(np.max(np.linalg.norm(points - self.centroid, axis=1)))
+
+    def normals_at(self, positions: np.ndarray) -> np.ndarray:
+        """Outward normals of the nearest surface samples, (n, 3)."""
+        _, index = self._tree.query(positions)
+        return self._normals[index]
+
+
+def execute_grasp(obj: TrueObject, joint_positions, position, quat_xyzw, *,
+                  preshape_opening: float = 0.25, close_step: float = 0.05,
+                  friction: float = 0.5, cone_edges: int = 8) -> Execution:
+    """Place the hand at the planned pose and pre-shape, close on the true mesh, judge.
+
+    Parameters
+    ----------
+    obj : TrueObject
+    joint_positions : array-like, shape (8,)
+        The planned joints (JOINT_NAMES order).
+    position, quat_xyzw : array-like, shapes (3,) and (4,)
+        The planned palm pose in the object frame.
+    """
+    joints = np.asarray(joint_positions, dtype=float)
+    spread, flex = joints[0], np.array([joints[1], joints[4], joints[6]])
+    hand = obj.hand
+    hand.set_pose(position, quat_xyzw)
+    hand.set_joint_positions(coupled_joints(
+        spread, np.maximum(flex - preshape_opening, PROXIMAL_LIMITS[0])))
+    touches = hand.close_until_contact(step=close_step)
+    contacts = np.full((3, 3), np.nan)
+    for finger, touch in enumerate(touches):
+        if touch is not None:
+            contacts[finger] = touch.position
+    others = tuple(sorted({c.link for c in hand.object_contacts(0.0)} - set(FINGERTIP_LINKS)
+                          - {f'{f}_pad_link' for f in ('f1', 'f2', 'f3')}))
+    missing = [i + 1 for i, touch in enumerate(touches) if touch is None]
+    if missing:
+        return Execution(False, 0.0, contacts, others,
+                         'finger ' + ', '.join(map(str, missing)) + ' missed the object')
+    quality = l1_quality(contacts, -obj.normals_at(contacts), obj.centroid, friction,
+                         obj.torque_scale, cone_edges)
+    if not quality > 0:
+        return Execution(False, quality, contacts, others, 'not force closure on the object')
+    return Execution(True, quality, contacts, others, '')
+
+
+def contact_tolerance(obj: TrueObject, contacts, radius: float, samples: int,
+                      rng: np.random.Generator, friction: float = 0.5,
+                      cone_edges: int = 8) -> float:
+    """Share of perturbed grasps that stay force closure (paper Fig. 9).
+
+    Each of the three contacts is moved to a random surface point within ``radius`` of it
+    (true surface, with its normal); returns the fraction of ``samples`` such triples with
+    Q > 0.
+    """
+    contacts = np.asarray(contacts, dtype=float)
+    neighbours = [obj._tree.query_ball_point(c, radius) for c in contacts]
+    if any(len(n) == 0 for n in neighbours):
+        return 0.0
+    stable = 0
+    for _ in range(samples):
+        index = [n[rng.integers(len(n))] for n in neighbours]
+        points = obj._tree.data[index]
+        stable += l1_quality(points, -obj._normals[index], obj.centroid, friction,
+                             obj.torque_scale, cone_edges) > 0
+    return stable / samples

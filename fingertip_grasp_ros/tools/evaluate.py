@@ -1,0 +1,309 @@
+"""The paper's evaluation (Sec. V), side by side with baselines, resumable.
+
+For every object, fingertip radius and run: scan the object with the virtual sensor (full or
+one view, optional noise; the same cloud for every method of that run), plan, then *execute*
+the planned grasp on the ground-truth mesh (:mod:`~fingertip_grasp_ros.sim.execute`) and judge
+it there. Methods: ``hfts`` (Algorithm 1 over the hierarchy), ``flat`` (hill climbing over
+level 0 only) and ``random`` (uniform triples); the baselines get, per round, the median
+number of objective evaluations Algorithm 1 made per round on that object and radius in this
+evaluation, so the comparison is on one budget and one machine.
+
+Every run is a JSON line in ``runs.jsonl`` as soon as it finishes; a rerun with the same
+``--out`` skips the runs already there. The table (Markdown and CSV) is rebuilt from all
+records at the end.
+"""
+from __future__ import annotations
+
+import csv
+import functools
+import json
+import multiprocessing
+import os
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+METHODS = ('hfts', 'flat', 'random')
+TOLERANCE_SAMPLES = 100
+
+
+@dataclass(frozen=True)
+class Task:
+    object: str
+    radius_name: str
+    radius: float
+    method: str
+    run: int
+    seed: int
+    partial: bool
+    noise: float
+    friction: float
+    max_rounds: int
+    time_budget: float
+    budget: int  # evaluations per round for the baselines (0 for hfts)
+
+    @property
+    def key(self) -> tuple:
+        return (self.object, self.radius_name, self.method, self.run)
+
+
+_WORKER = {}
+
+
+def _resources(task: Task):
+    """Per-process planners and true objects (each with its own pybullet client)."""
+    from fingertip_grasp_ros.core.baselines import flat_search, random_search
+    from fingertip_grasp_ros.core.hand import BarrettHand
+    from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+    from fingertip_grasp_ros.sim.execute import TrueObject
+    from fingertip_grasp_ros.sim.objects import load_object
+
+    if ('object', task.object) not in _WORKER:
+        mesh = load_object(task.object)
+        _WORKER[('object', task.object)] = (mesh, TrueObject(mesh, BarrettHand()))
+    key = ('planner', task.radius, task.method, task.budget, task.friction, task.max_rounds,
+           task.time_budget)
+    if key not in _WORKER:
+        search = {'hfts': None,
+                  'flat': functools.partial(flat_search, budget=task.budget),
+                  'random': functools.partial(random_search, budget=task.budget)}[task.method]
+        config = PlannerConfig(fingertip_radius=task.radius, friction=task.friction,
+                               max_rounds=task.max_rounds, time_budget=task.time_budget)
+        manifold = next((v.manifold for k, v in _WORKER.items() if k[0] == 'planner'), None)
+        _WORKER[key] = GraspPlanner(config, manifold=manifold, search=search)
+    return _WORKER[('object', task.object)], _WORKER[key]
+
+
+def run_task(task: Task) -> dict:
+    """Scan, plan, execute and judge one run; a JSON-ready record."""
+    from fingertip_grasp_ros.sim.execute import contact_tolerance, execute_grasp
+    from fingertip_grasp_ros.sim.scanner import scan_object
+
+    (mesh, truth), planner = _resources(task)
+    scan_rng = np.random.default_rng([task.seed, task.run])
+    cloud = scan_object(mesh, partial=task.partial, noise_std=task.noise, rng=scan_rng)
+    started = time.perf_counter()
+    result = planner.plan(cloud, rng=np.random.default_rng([task.seed, task.run, 1]))
+    record = {'object': task.object, 'radius': task.radius_name, 'method': task.method,
+              'run': task.run, 'units': result.unit_count, 'planned': result.success,
+              'rounds': result.rounds, 'time': time.perf_counter() - started,
+              'evaluations': result.evaluations, 'budget': task.budget,
+              'reason': result.reason, 'stable': False}
+    record['time_per_round'] = record['time'] / max(result.rounds, 1)
+    if result.success:
+        grasp = result.grasp
+        execution = execute_grasp(truth, grasp.joint_positions, grasp.position, grasp.quat_xyzw,
+                                  preshape_opening=planner.config.preshape_opening,
+                                  close_step=planner.config.close_step, friction=task.friction)
+        record.update(stable=execution.stable, true_quality=execution.quality,
+                      execution=execution.reason, other_links=list(execution.other_links),
+                      planned_quality=grasp.quality, grasp=grasp.to_dict())
+        if task.method == 'hfts':
+            rng = np.random.default_rng([task.seed, task.run, 2])
+            for size in (1, 2):
+                record[f'tolerance_{size}r'] = contact_tolerance(
+                    truth, grasp.target_contacts, size * task.radius, TOLERANCE_SAMPLES, rng,
+                    task.friction)
+    return record
+
+
+def _read_records(path: str) -> list[dict]:
+    records = []
+    if os.path.exists(path):
+        with open(path) as lines:
+            for line in lines:
+                try:
+                    records.append(json.loads(line))
+                except json.JSONDecodeError:  # a line cut by an interruption: run it again
+                    continue
+    return records
+
+
+def _run_all(tasks, jobs: int, out, tick) -> None:
+    """Run tasks (in ``jobs`` processes) and append each record as soon as it is done."""
+    if not tasks:
+        return
+    if jobs > 1:
+        with multiprocessing.get_context('spawn').Pool(min(jobs, len(tasks))) as pool:
+            records = pool.imap_unordered(run_task, tasks)
+            for record in records:
+                out.write(json.dumps(record) + '\n')
+                out.flush()
+                tick()
+    else:
+        for task in tasks:
+            out.write(json.dumps(run_task(task)) + '\n')
+            out.flush()
+            tick()
+
+
+def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partial=False,
+             noise=0.0, jobs=1, seed=0, friction=0.5, max_rounds=20, time_budget=10.0,
+             progress=lambda done, total: None) -> list[dict]:
+    """Run (or resume) the evaluation; returns the summary rows."""
+    from fingertip_grasp_ros.core.fingertip_space import fingertip_radius
+    from fingertip_grasp_ros.sim.objects import load_object
+
+    for name in objects:
+        load_object(name)  # an unknown object fails here, before any work
+    radii = {name: fingertip_radius(name) for name in radii}
+    unknown = set(methods) - set(METHODS)
+    if unknown:
+        raise ValueError(f'unknown methods {sorted(unknown)}; known: {", ".join(METHODS)}')
+    if runs < 1:
+        raise ValueError(f'--runs must be at least 1, got {runs}')
+    os.makedirs(out_dir, exist_ok=True)
+    path = os.path.join(out_dir, 'runs.jsonl')
+    records = _read_records(path)
+    done = {(r['object'], r['radius'], r['method'], r['run']) for r in records}
+    total = len(objects) * len(radii) * len(methods) * runs
+
+    def tasks_for(method, budgets):
+        return [Task(o, rn, r, method, k, seed, partial, noise, friction, max_rounds,
+                     time_budget, budgets.get((o, rn), 0))
+                for o in objects for rn, r in radii.items() for k in range(runs)
+                if (o, rn, method, k) not in done]
+
+    count = [len(done)]
+
+    def tick():
+        count[0] += 1
+        progress(count[0], total)
+
+    with open(path, 'a') as out:
+        _run_all(tasks_for('hfts', {}) if 'hfts' in methods else [], jobs, out, tick)
+        records = _read_records(path)
+        budgets = {}
+        for o in objects:
+            for rn in radii:
+                per_round = [r['evaluations'] / max(r['rounds'], 1) for r in records
+                             if (r['object'], r['radius'], r['method']) == (o, rn, 'hfts')
+                             and r['rounds']]
+                budgets[(o, rn)] = int(np.median(per_round)) if per_round else 300
+        _run_all([t for m in methods if m != 'hfts' for t in tasks_for(m, budgets)], jobs, out,
+                 tick)
+    records = _read_records(path)
+    rows = summarise(records, objects, list(radii), methods)
+    write_tables(rows, out_dir)
+    return rows
+
+
+def _mean_std(values) -> str:
+    values = [v for v in values if v is not None]
+    if not values:
+        return '–'
+    return f'{100 * np.mean(values):.0f} ± {100 * np.std(values):.0f} %'
+
+
+def summarise(records, objects, radii, methods) -> list[dict]:
+    rows = []
+    for o in objects:
+        for rn in radii:
+            for m in methods:
+                group = [r for r in records if (r['object'], r['radius'], r['method']) == (o, rn, m)]
+                if not group:
+                    continue
+                passed = [r for r in group if r['planned']]
+                rows.append({
+                    'object': o, 'radius': rn, 'method': m, 'runs': len(group),
+                    'units': int(np.median([r['units'] for r in group])),
+                    'stable_pct': 100 * np.mean([r['stable'] for r in group]),
+                    'planned_pct': 100 * len(passed) / len(group),
+                    'rounds': float(np.mean([r['rounds'] for r in passed])) if passed else None,
+                    'time_per_round': float(np.mean([r['time_per_round'] for r in group])),
+                    'time_to_grasp': float(np.median([r['time'] for r in passed]))
+                    if passed else None,
+                    'evaluations_to_grasp': float(np.median([r['evaluations'] for r in passed]))
+                    if passed else None,
+                    'tolerance_1r': _mean_std([r.get('tolerance_1r') for r in passed]),
+                    'tolerance_2r': _mean_std([r.get('tolerance_2r') for r in passed]),
+                })
+    return rows
+
+
+COLUMNS = [('object', 'Object'), ('radius', 'r'), ('method', 'method'), ('units', '#units'),
+           ('stable_pct', 'Stable %'), ('rounds', 'Rounds'), ('time_per_round', 'Time/Round'),
+           ('runs', 'runs'), ('planned_pct', 'planned %'), ('time_to_grasp', 'time to grasp'),
+           ('evaluations_to_grasp', 'evaluations to grasp'), ('tolerance_1r', 'tolerance 1 r'),
+           ('tolerance_2r', 'tolerance 2 r')]
+
+
+def _cell(key, value) -> str:
+    if value is None:
+        return '–'
+    if key in ('stable_pct', 'planned_pct'):
+        return f'{value:.0f}'
+    if key in ('time_per_round', 'time_to_grasp'):
+        return f'{value:.2f} s'
+    if key == 'rounds':
+        return f'{value:.2f}'
+    if key == 'evaluations_to_grasp':
+        return f'{value:.0f}'
+    return str(value)
+
+
+def markdown_table(rows) -> str:
+    lines = ['| ' + ' | '.join(title for _, title in COLUMNS) + ' |',
+             '|' + '---|' * len(COLUMNS)]
+    for row in rows:
+        lines.append('| ' + ' | '.join(_cell(k, row[k]) for k, _ in COLUMNS) + ' |')
+    return '\n'.join(lines) + '\n'
+
+
+def write_tables(rows, out_dir: str) -> None:
+    with open(os.path.join(out_dir, 'results.md'), 'w') as out:
+        out.write(markdown_table(rows))
+    with open(os.path.join(out_dir, 'results.csv'), 'w', newline='') as out:
+        writer = csv.DictWriter(out, fieldnames=[k for k, _ in COLUMNS])
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: row[k] for k, _ in COLUMNS})
+
+
+def plot_tolerance(rows, path: str) -> None:
+    """The paper's Fig. 9 style bar chart: share of perturbed grasps still stable."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    rows = [r for r in rows if r['method'] == 'hfts' and r['tolerance_1r'] != '–']
+    figure, ax = plt.subplots(figsize=(max(4, 1.2 * len(rows)), 3.5), dpi=100)
+    labels = [f'{r["object"]}\n{r["radius"]}' for r in rows]
+    for offset, key, label in ((-0.2, 'tolerance_1r', '1 r'), (0.2, 'tolerance_2r', '2 r')):
+        values = [float(r[key].split(' ± ')[0]) for r in rows]
+        errors = [float(r[key].split(' ± ')[1].rstrip(' %')) for r in rows]
+        ax.bar(np.arange(len(rows)) + offset, values, 0.4, yerr=errors, label=label, capsize=3)
+    ax.set_xticks(np.arange(len(rows)), labels)
+    ax.set_ylabel('perturbed grasps stable [%]')
+    ax.set_ylim(0, 100)
+    ax.legend()
+    figure.tight_layout()
+    figure.savefig(path)
+    plt.close(figure)
+
+
+def render_examples(records, out_dir: str) -> list[str]:
+    """One picture per object and radius: the first stable Algorithm 1 grasp, on the true mesh."""
+    from types import SimpleNamespace
+
+    from fingertip_grasp_ros.sim.objects import load_object
+    from fingertip_grasp_ros.tools.render import render_grasp
+
+    written = []
+    seen = set()
+    for record in sorted(records, key=lambda r: r['run']):
+        key = (record['object'], record['radius'])
+        if record['method'] != 'hfts' or not record['stable'] or key in seen:
+            continue
+        seen.add(key)
+        grasp = record['grasp']
+        shown = SimpleNamespace(joint_positions=np.array(grasp['joint_positions']),
+                                position=np.array(grasp['pose']['position']),
+                                quat_xyzw=np.array(grasp['pose']['orientation_xyzw']),
+                                contacts=np.array(grasp['contacts']))
+        path = os.path.join(out_dir, f'grasp_{key[0]}_{key[1]}.png')
+        render_grasp(load_object(key[0]), shown, path,
+                     title=f'{key[0]} {key[1]}, run {record["run"]}: Q {grasp["quality"]:.3f}')
+        written.append(path)
+    return written

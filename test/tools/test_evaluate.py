@@ -1,0 +1,53 @@
+"""A smoke evaluation: the machinery (scan, plan, execute on the true mesh, baselines, tables,
+resume), not the figures."""
+import json
+
+import numpy as np
+
+from fingertip_grasp_ros.core.hand import BarrettHand
+from fingertip_grasp_ros.sim.execute import TrueObject, contact_tolerance, execute_grasp
+from fingertip_grasp_ros.sim.objects import load_object
+from fingertip_grasp_ros.tools.cli import main
+
+
+def test_evaluate_writes_tables_and_resumes(tmp_path, capsys, manifold):
+    out = tmp_path / 'evaluation'
+    args = ['evaluate', '--objects', 'milk_box', '--runs', '2', '--radius', 'r2',
+            '--out', str(out), '--max-rounds', '10', '--plot']
+    assert main(args) == 0
+    printed = capsys.readouterr().out
+    assert '| Object | r | method | #units | Stable % | Rounds | Time/Round |' in printed
+    records = [json.loads(line) for line in (out / 'runs.jsonl').read_text().splitlines()]
+    assert len(records) == 6
+    assert {r['method'] for r in records} == {'hfts', 'flat', 'random'}
+    hfts = [r for r in records if r['method'] == 'hfts']
+    budget = {r['budget'] for r in records if r['method'] != 'hfts'}
+    assert len(budget) == 1 and budget.pop() > 0  # the baselines got Algorithm 1's budget
+    for record in records:
+        assert record['units'] > 3 and record['rounds'] >= 1
+        if record['stable']:
+            assert record['planned'] and record['true_quality'] > 0
+    assert any(r['planned'] for r in hfts)
+    assert all(0 <= r['tolerance_1r'] <= 1 for r in hfts if r['planned'])
+    csv_lines = (out / 'results.csv').read_text().splitlines()
+    assert csv_lines[0].startswith('object,radius,method,units,stable_pct') and len(csv_lines) == 4
+    assert (out / 'tolerance.png').read_bytes()[:4] == b'\x89PNG'
+
+    # Resume: nothing to do, the same records, the same table.
+    assert main(args[:-1]) == 0
+    assert len((out / 'runs.jsonl').read_text().splitlines()) == 6
+
+
+def test_execution_judges_on_the_true_mesh():
+    box = load_object('milk_box')
+    with BarrettHand() as hand:
+        truth = TrueObject(box, hand)
+        # Far away: the fingers close on nothing.
+        missed = execute_grasp(truth, np.zeros(8), [0, 0, 1.0], [0, 0, 0, 1.0])
+        assert not missed.stable and 'missed' in missed.reason
+        # Three contacts around the box's middle are force closure, perturbed or not.
+        contacts = np.array([[0.035, 0.0, 0.0], [-0.035, 0.01, 0.0], [-0.035, -0.01, 0.0]])
+        rng = np.random.default_rng(0)
+        assert contact_tolerance(truth, contacts, 0.01, 50, rng) > 0.5
+        same_face = np.array([[0.035, 0.0, 0.0], [0.035, 0.01, 0.02], [0.035, -0.01, -0.02]])
+        assert contact_tolerance(truth, same_face, 0.005, 20, rng) == 0.0
