@@ -7,7 +7,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 OUT    ?= out
 
-.PHONY: demo test bench venv clean
+.PHONY: demo test bench soak venv clean
 
 venv: $(STAMP)
 
@@ -22,13 +22,21 @@ $(STAMP): requirements.txt requirements-dev.txt setup.py setup.cfg package.xml s
 demo: $(STAMP)
 	$(VENV)/bin/fingertip-grasp demo --out $(OUT)
 
+# The suite runs twice: as usual, and under python -O (no validation may rely on assert).
 test: $(STAMP)
 	$(PY) -m pytest
+	$(PY) -O -m pytest -q
 
 bench: $(STAMP)
 	$(PY) bench/fingertip_space_bench.py
 	$(PY) bench/reachability_bench.py
 	$(PY) bench/planner_bench.py --profile
+	$(PY) bench/node_latency_bench.py
+
+# Long runs (10 minutes and more): the soak and a live-node fuzz.
+soak: $(STAMP)
+	$(PY) bench/soak_bench.py --minutes 10
+	$(PY) bench/fuzz_node_bench.py --messages 3000
 
 clean:
 	rm -rf $(VENV) build install log $(OUT) .pytest_cache

@@ -14,30 +14,22 @@ at mu = 0.5, see README), everything else default.
 import argparse
 import os
 import platform
-import threading
 import time
 
 import numpy as np
 import rclpy
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import PointCloud2
 
+from bench_support import rss_mib, spin_in_process, wait_for_subscriber
 from fingertip_grasp_ros.ros.bags import circling_directions
 from fingertip_grasp_ros.ros.planner_node import RESULT_QOS, PlannerNode
 from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_ros_message
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.scanner import VirtualDepthSensor
 
-
-def rss_mib() -> float:
-    with open('/proc/self/status') as status:
-        for line in status:
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1]) / 1024
-    return float('nan')
 
 
 def main():
@@ -55,16 +47,12 @@ def main():
     node = PlannerNode(context=context, parameter_overrides=[
         Parameter('friction', value=1.0), Parameter('seed', value=0)])
     driver = rclpy.create_node('bench_driver', context=context)
-    executor = MultiThreadedExecutor(num_threads=4, context=context)
-    executor.add_node(node)
-    executor.add_node(driver)
-    threading.Thread(target=executor.spin, daemon=True).start()
+    executor = spin_in_process(context, node, driver)
     publisher = driver.create_publisher(PointCloud2, 'points', qos_profile_sensor_data)
     arrivals = {}
     driver.create_subscription(PoseStamped, 'grasp/pose', lambda m: arrivals.setdefault(
         (m.header.stamp.sec, m.header.stamp.nanosec), time.perf_counter()), RESULT_QOS)
-    while publisher.get_subscription_count() == 0:
-        time.sleep(0.05)
+    wait_for_subscriber(publisher)
     print(f'machine: {platform.machine()}, {os.cpu_count()} cores, python '
           f'{platform.python_version()}, {time.strftime("%Y-%m-%d")}')
 

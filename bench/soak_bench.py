@@ -17,25 +17,18 @@ import time
 
 import numpy as np
 import rclpy
-from rclpy.executors import MultiThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import PointCloud2
 from std_srvs.srv import Trigger
 
+from bench_support import rss_mib, spin_in_process, wait_for_subscriber
 from fingertip_grasp_ros.ros.bags import circling_directions
 from fingertip_grasp_ros.ros.planner_node import PlannerNode
 from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_ros_message
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.scanner import VirtualDepthSensor
 
-
-def rss_mib() -> float:
-    with open('/proc/self/status') as status:
-        for line in status:
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1]) / 1024
-    return float('nan')
 
 
 def main():
@@ -53,17 +46,11 @@ def main():
     node = PlannerNode(context=context, parameter_overrides=[
         Parameter('friction', value=1.0), Parameter('plan_timeout', value=20.0)])
     driver = rclpy.create_node('soak_driver', context=context)
-    executor = MultiThreadedExecutor(num_threads=6, context=context)
-    for n in (node, driver):
-        executor.add_node(n)
     clients = [rclpy.create_node(f'soak_client_{k}', context=context)
                for k in range(args.clients)]
-    for client in clients:
-        executor.add_node(client)
-    threading.Thread(target=executor.spin, daemon=True).start()
+    executor = spin_in_process(context, node, driver, *clients, threads=6)
     publisher = driver.create_publisher(PointCloud2, 'points', qos_profile_sensor_data)
-    while publisher.get_subscription_count() == 0:
-        time.sleep(0.05)
+    wait_for_subscriber(publisher)
 
     stop = threading.Event()
     calls = {'sent': 0, 'answered': 0, 'success': 0, 'latency': [], 'unanswered': 0}
