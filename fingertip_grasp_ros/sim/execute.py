@@ -5,6 +5,12 @@ hand is placed at the planned pose with the planned pre-shape (every finger open
 planner's ``preshape_opening`` from its planned flexion), the fingers close until contact
 (with breakaway), and the grasp is *stable* when all three distal links touch and the realised
 contacts, with the true surface normals there, are force closure (Q > 0).
+
+The true surface normals come from a dense noise-free scan of the mesh from 26 directions (ray
+casting gives each hit the normal facing its camera, i.e. outward): mesh files often carry
+inconsistently wound triangles (pybullet's bunny does), so their face normals are not used.
+(We tried averaging the normals over the pad's disc instead of taking the nearest: on curved
+and thin parts the disc reaches other faces, and verdicts got worse, not fairer.)
 """
 from __future__ import annotations
 
@@ -53,28 +59,32 @@ class TrueObject:
         Object frame.
     hand : BarrettHand
         Loaded with the mesh here; keep it for this object only.
-    normal_samples : int
-        Surface samples for the normal lookup.
+    spacing : float
+        Spacing (m) of the dense scan that gives the surface normals.
     """
 
-    def __init__(self, mesh: TriangleMesh, hand: BarrettHand, normal_samples: int = 60000,
-                 rng: np.random.Generator | None = None):
+    def __init__(self, mesh: TriangleMesh, hand: BarrettHand, spacing: float = 0.001):
+        from fingertip_grasp_ros.sim.scanner import VirtualDepthSensor
         self.mesh, self.hand = mesh, hand
         hand.load_object(mesh)
-        points, normals = sample_surface(mesh, normal_samples, rng or np.random.default_rng(0))
-        self._tree, self._normals = cKDTree(points), normals
-        self.centroid = points.mean(axis=0)
-        self.torque_scale = float(np.max(np.linalg.norm(points - self.centroid, axis=1)))
+        surface = VirtualDepthSensor(mesh).full_cloud(views=26, voxel=spacing)
+        self._tree, self._normals = cKDTree(surface.points), surface.normals
+        # Centre of mass and size from area-uniform samples (a scan over-samples what faces
+        # the cameras).
+        samples, _ = sample_surface(mesh, 20000, np.random.default_rng(0))
+        self.centroid = samples.mean(axis=0)
+        self.torque_scale = float(np.max(np.linalg.norm(samples - self.centroid, axis=1)))
 
     def normals_at(self, positions: np.ndarray) -> np.ndarray:
-        """Outward normals of the nearest surface samples, (n, 3)."""
-        _, index = self._tree.query(positions)
-        return self._normals[index]
+        """Outward normals of the nearest dense-scan points, (n, 3)."""
+        _, nearest = self._tree.query(np.atleast_2d(positions))
+        return self._normals[nearest]
 
 
 def execute_grasp(obj: TrueObject, joint_positions, position, quat_xyzw, *,
-                  preshape_opening: float = 0.25, close_step: float = 0.05,
-                  friction: float = 0.5, cone_edges: int = 8) -> Execution:
+                  preshape_opening: float = 0.25,
+                  close_step: float = 0.05, friction: float = 0.5,
+                  cone_edges: int = 8) -> Execution:
     """Place the hand at the planned pose and pre-shape, close on the true mesh, judge.
 
     Parameters
