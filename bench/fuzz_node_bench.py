@@ -63,14 +63,17 @@ def main():
         time.sleep(0.1)
     print(f'fuzz: {sent[0]} messages in {time.monotonic() - started:.0f} s; node counters '
           f'{node.counters}; worker alive {node._worker.is_alive()}')
-    node.set_parameters([Parameter('auto_plan', value=False), Parameter('max_rounds', value=60)])
+    node.set_parameters([Parameter('auto_plan', value=False), Parameter('max_rounds', value=60),
+                         Parameter('max_points', value=2_000_000)])
     view = VirtualDepthSensor(load_object('bunny')).view(circling_directions(8)[2],
                                                          rng=np.random.default_rng(0))
     message = to_ros_message(pack_cloud(view.points_optical().reshape(-1, 3),
                                         organized_shape=(480, 640)), 'camera_depth_optical',
                              driver.get_clock().now().to_msg())
-    publisher.publish(message)
-    time.sleep(0.5)
+    accepted = node.counters['received'] - node.counters['rejected']
+    while node.counters['received'] - node.counters['rejected'] == accepted:
+        publisher.publish(message)  # best effort: resend until the node has it
+        time.sleep(0.2)
     client = driver.create_client(Trigger, 'plan_grasp')
     client.wait_for_service(timeout_sec=10)
     future = client.call_async(Trigger.Request())

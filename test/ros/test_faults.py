@@ -168,3 +168,22 @@ def test_nothing_non_finite_is_ever_published():
                         ('quat_xyzw', np.array([0, 0, 0, 2.0]))):
         with pytest.raises(ValueError, match='non-finite|unit quaternion'):
             check_finite_grasp(Grasp(**{**good, name: value}))
+
+
+def test_stamps_that_jump_back_like_a_looping_bag_are_accepted(ros_context, spin, driver,
+                                                             manifold, bunny_partial_view):
+    # A bag replayed with --loop (or simulated time reset) sends stamps that go backwards; with
+    # max_cloud_age off (the default) every cloud is accepted and the latest one is planned.
+    node = make_node(ros_context, spin)
+    assert wait_for(lambda: driver.cloud_publisher.get_subscription_count() > 0)
+    now = driver.get_clock().now().to_msg()
+    for stamp in (now, Time(sec=now.sec - 3600, nanosec=now.nanosec), Time(sec=1, nanosec=0)):
+        publish_until_received(node, driver.cloud_publisher,
+                               optical_cloud_message(bunny_partial_view, stamp, dense=True))
+    assert node.counters['rejected'] == 0
+    poses = []
+    driver.create_subscription(PoseStamped, 'grasp/pose', poses.append, RESULT_QOS)
+    response = call(driver.plan)
+    assert response.success, response.message
+    assert wait_for(lambda: poses, 10.0)
+    assert (poses[-1].header.stamp.sec, poses[-1].header.stamp.nanosec) == (1, 0)
