@@ -51,21 +51,17 @@ def render_fingertip_space(cloud: PointCloud, hierarchy: FingertipHierarchy, pat
     plt.close(figure)
 
 
-def _look_at_views(contacts: np.ndarray, palm_position: np.ndarray):
-    """Two camera directions that show the contacts: along the normal of their plane (from the
-    side away from the palm's wrist) and 60 degrees around the contacts' centroid from it."""
-    centre = contacts.mean(axis=0)
-    normal = np.cross(contacts[1] - contacts[0], contacts[2] - contacts[0])
-    norm = np.linalg.norm(normal)
-    normal = normal / norm if norm > 1e-9 else np.array([0.0, 0.0, 1.0])
-    if np.dot(normal, palm_position - centre) < 0:
-        normal = -normal
-    side = np.cross(normal, [0.0, 0.0, 1.0])
-    if np.linalg.norm(side) < 1e-6:
-        side = np.array([1.0, 0.0, 0.0])
+def _look_at_views(contacts: np.ndarray, quat_xyzw) -> tuple:
+    """Two camera directions that show the contacts: from the side of the hand's approach axis,
+    90 degrees apart, a little from beyond the fingertips so the palm does not hide them."""
+    import pybullet
+    approach = np.array(pybullet.getMatrixFromQuaternion(list(quat_xyzw))).reshape(3, 3)[:, 2]
+    helper = np.array([0.0, 0.0, 1.0]) if abs(approach[2]) < 0.9 else np.array([1.0, 0, 0])
+    side = np.cross(approach, helper)
     side /= np.linalg.norm(side)
-    tilted = np.cos(np.pi / 3) * normal + np.sin(np.pi / 3) * side
-    return centre, [normal, tilted]
+    other = np.cross(approach, side)
+    views = [d + 0.5 * approach for d in (side, other)]
+    return contacts.mean(axis=0), [v / np.linalg.norm(v) for v in views]
 
 
 def render_grasp(mesh, grasp, path: str, title: str = '', size=(480, 400),
@@ -103,9 +99,9 @@ def render_grasp(mesh, grasp, path: str, title: str = '', size=(480, 400),
         for contact in grasp.contacts:
             pybullet.createMultiBody(0, -1, marker, basePosition=contact.tolist(),
                                      physicsClientId=client)
-        centre, directions = _look_at_views(grasp.contacts, grasp.position)
+        centre, directions = _look_at_views(grasp.contacts, grasp.quat_xyzw)
         extent = float(np.max(mesh.vertices.max(axis=0) - mesh.vertices.min(axis=0)))
-        distance = 1.2 * max(extent, 0.25)
+        distance = 1.6 * max(extent, 0.25)
         width, height = size
         views = []
         for direction in directions:
