@@ -12,7 +12,6 @@ A failure is a :class:`PlanResult` with a reason, never an exception.
 from __future__ import annotations
 
 import hashlib
-import logging
 import threading
 import time
 from dataclasses import asdict, dataclass, field, fields
@@ -29,8 +28,6 @@ from fingertip_grasp_ros.core.realize import RealizationConfig, Realizer, Surfac
 from fingertip_grasp_ros.core.search import GraspObjective, SearchConfig, multilevel_search
 from fingertip_grasp_ros.core.surface import reconstruct_surface
 from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
-
-_log = logging.getLogger(__name__)
 
 #: Clouds denser than this (metres) are thinned before normals, surface and clearance.
 _WORKING_VOXEL = 0.002

@@ -124,15 +124,25 @@ class Realization:
 
 
 class SurfaceNormals:
-    """Outward normals of the object at arbitrary points: those of the nearest cloud point."""
+    """Outward normals of the object at arbitrary points: those of the nearest surface point.
+
+    Parameters
+    ----------
+    points, normals : ndarray, shape (N, 3)
+        Surface points and their outward unit normals, object frame.
+    """
 
     def __init__(self, points: np.ndarray, normals: np.ndarray):
         self._tree = cKDTree(points)
-        self._normals = normals
+        self.points, self.normals = self._tree.data, normals
 
     def __call__(self, positions: np.ndarray) -> np.ndarray:
-        _, index = self._tree.query(positions)
-        return self._normals[index]
+        _, index = self._tree.query(np.atleast_2d(positions))
+        return self.normals[index]
+
+    def within(self, position, radius: float) -> list:
+        """Indices of the surface points within ``radius`` metres of ``position`` (3,)."""
+        return self._tree.query_ball_point(position, radius)
 
 
 class Realizer:
@@ -204,7 +214,7 @@ class Realizer:
 
     # -- steps 3 and 4 -------------------------------------------------------------------------
     def _open_colliding_fingers(self, actuated) -> np.ndarray:
-        flex = np.maximum(actuated[1:] - self.config.preshape_opening, PROXIMAL_LIMITS[0])
+        flex = self._preshape(actuated)
         for finger, name in enumerate(('f1', 'f2', 'f3')):
             links = [f'{name}_proximal_link', f'{name}_distal_link']
             while True:
@@ -222,8 +232,8 @@ class Realizer:
         return np.maximum(actuated[1:] - self.config.preshape_opening, PROXIMAL_LIMITS[0])
 
     def _clear_start(self, contacts, normals, samples):
-        """The first (nearest) sample whose aligned, pre-shaped hand keeps the palm, knuckles
-        and proximal links off the object: ``(position, rotation, actuated)`` or None."""
+        """The first sample whose aligned, pre-shaped hand keeps the palm and knuckles off the
+        object: ``(position, rotation, actuated)`` or None."""
         manifold = self.manifold
         for index in samples:
             actuated = manifold.actuated[index]

@@ -23,11 +23,9 @@ from rosbags.typesys import Stores, get_typestore
 from builtin_interfaces.msg import Time
 from sensor_msgs.msg import PointCloud2
 
-from fingertip_grasp_ros.core.cloud import PointCloud
 from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
 from fingertip_grasp_ros.ros import messages
-from fingertip_grasp_ros.ros.pointcloud2 import CloudFormatError, from_pointcloud2, pack_cloud
-from fingertip_grasp_ros.ros.pointcloud2 import to_ros_message
+from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_point_cloud, to_ros_message
 
 _log = logging.getLogger(__name__)
 CLOUD_TYPE = 'sensor_msgs/msg/PointCloud2'
@@ -199,16 +197,6 @@ def read_clouds(reader: Reader, topic: str):
         index += 1
 
 
-def cloud_from_message(message: PointCloud2, max_points: int = 5_000_000) -> PointCloud:
-    """A validated PointCloud; ValueError (CloudFormatError) with the reason otherwise."""
-    if not message.header.frame_id:
-        raise CloudFormatError('empty frame_id')
-    arrays = from_pointcloud2(message, max_points)
-    return PointCloud(arrays.points, arrays.normals,
-                      viewpoint=None if arrays.normals is not None else np.zeros(3),
-                      frame_id=message.header.frame_id)
-
-
 # -- offline replay --------------------------------------------------------------------------
 @dataclass
 class ReplaySummary:
@@ -274,7 +262,7 @@ def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
                     record['stamp'] = {'sec': header.stamp.sec, 'nanosec': header.stamp.nanosec}
                     record['frame_id'] = header.frame_id
                     try:
-                        cloud = cloud_from_message(item.message)
+                        cloud = to_point_cloud(item.message)
                     except ValueError as error:
                         item.error = f'invalid cloud: {error}'
                 if cloud is None:
@@ -313,15 +301,7 @@ def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
 
 def _write_grasp(writer, outputs, planner, cloud, result, header, timestamp_ns) -> None:
     grasp = result.grasp
-    prepared, _ = planner.prepare(cloud)
-    hand = planner.hand
-    hand.set_joint_positions(grasp.joint_positions)
-    hand.set_pose(grasp.position, grasp.quat_xyzw)
-    hierarchy = prepared.hierarchy
-    markers = messages.marker_array(grasp, header, planner.config.friction,
-                                    hierarchy.space.positions,
-                                    hierarchy.labels[hierarchy.search_top_level],
-                                    hand.collision_geometry())
+    markers = messages.grasp_markers(planner, cloud, grasp, header)
     for name, message in (('/grasp/pose', messages.pose_stamped(grasp, header)),
                           ('/grasp/joint_states', messages.joint_state(grasp, header)),
                           ('/grasp/markers', markers)):

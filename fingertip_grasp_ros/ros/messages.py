@@ -136,3 +136,16 @@ def marker_array(grasp: Grasp, header: Header, friction: float, unit_positions=N
         marker.pose = _pose(position, quat)
         marker.text = link
     return MarkerArray(markers=markers)
+
+
+def grasp_markers(planner, cloud, grasp: Grasp, header: Header) -> MarkerArray:
+    """:func:`marker_array` of a grasp that ``planner`` just planned on ``cloud``: its fingertip
+    units by top-level cell and its hand's collision boxes posed at the grasp (the planner's
+    own pybullet hand, moved there)."""
+    prepared, _ = planner.prepare(cloud)  # the planner's cache: nothing is recomputed
+    hand = planner.hand
+    hand.set_joint_positions(grasp.joint_positions)
+    hand.set_pose(grasp.position, grasp.quat_xyzw)
+    hierarchy = prepared.hierarchy
+    return marker_array(grasp, header, planner.config.friction, hierarchy.space.positions,
+                        hierarchy.labels[hierarchy.search_top_level], hand.collision_geometry())

@@ -34,7 +34,7 @@ from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig, PlanRe
 from fingertip_grasp_ros.ros import messages
 from fingertip_grasp_ros.ros.parameters import (
     NODE_PARAMETERS, parameter_declarations, validate_node_parameter, validated_config)
-from fingertip_grasp_ros.ros.pointcloud2 import CloudFormatError, from_pointcloud2
+from fingertip_grasp_ros.ros.pointcloud2 import to_point_cloud
 
 #: Results are latched: a late subscriber still gets the last grasp.
 RESULT_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -126,8 +126,6 @@ class PlannerNode(Node):
         self.get_logger().warning(f'cloud rejected: {reason}', throttle_duration_sec=_LOG_THROTTLE)
 
     def _stamp_problem(self, header) -> str:
-        if not header.frame_id:
-            return 'empty frame_id'
         stamp = header.stamp
         if not 0 <= stamp.nanosec < 1_000_000_000:
             return f'stamp nanosec {stamp.nanosec} is not in [0, 1e9)'
@@ -148,11 +146,8 @@ class PlannerNode(Node):
             if problem:
                 self._reject(problem)
                 return
-            arrays = from_pointcloud2(message, self._settings['max_points'])
-            cloud = PointCloud(arrays.points, arrays.normals,
-                               viewpoint=None if arrays.normals is not None else np.zeros(3),
-                               frame_id=message.header.frame_id)
-        except (CloudFormatError, ValueError) as error:
+            cloud = to_point_cloud(message, self._settings['max_points'])
+        except ValueError as error:  # CloudFormatError included
             self._reject(str(error))
             return
         except Exception as error:  # never let a callback raise into the executor
@@ -255,15 +250,8 @@ class PlannerNode(Node):
         grasp = result.grasp
         for candidate in result.grasps:
             messages.check_finite_grasp(candidate)
-        prepared, _ = planner.prepare(item.cloud)
-        hand = planner.hand
-        hand.set_joint_positions(grasp.joint_positions)
-        hand.set_pose(grasp.position, grasp.quat_xyzw)
-        hierarchy = prepared.hierarchy
         header = item.header
-        markers = messages.marker_array(
-            grasp, header, planner.config.friction, hierarchy.space.positions,
-            hierarchy.labels[hierarchy.search_top_level], hand.collision_geometry())
+        markers = messages.grasp_markers(planner, item.cloud, grasp, header)
         self._pose_pub.publish(messages.pose_stamped(grasp, header))
         self._joints_pub.publish(messages.joint_state(grasp, header))
         self._candidates_pub.publish(messages.pose_array(result.grasps, header))

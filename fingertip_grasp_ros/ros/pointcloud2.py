@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fingertip_grasp_ros.core.cloud import PointCloud
+
 #: PointField datatype codes (sensor_msgs/msg/PointField) and their numpy types.
 DATATYPES = {1: 'i1', 2: 'u1', 3: 'i2', 4: 'u2', 5: 'i4', 6: 'u4', 7: 'f4', 8: 'f8'}
 FLOAT32 = 7
@@ -139,6 +141,26 @@ def from_pointcloud2(message, max_points: int = 5_000_000) -> CloudArrays:
     if not np.any(keep):
         raise CloudFormatError(f'no finite point among {total}')
     return CloudArrays(points[keep], normals, total)
+
+
+def to_point_cloud(message, max_points: int = 5_000_000) -> PointCloud:
+    """A validated :class:`PointCloud` in the message's frame.
+
+    Normals come from the message's ``normal_x/y/z`` fields when it has them; otherwise the
+    cloud's viewpoint is the origin of its frame (the sensor), for normal estimation.
+
+    Raises
+    ------
+    ValueError
+        A :class:`CloudFormatError` for an empty ``frame_id`` or a structural defect, or the
+        PointCloud's own ValueError (extent, non-finite values).
+    """
+    if not message.header.frame_id:
+        raise CloudFormatError('empty frame_id')
+    arrays = from_pointcloud2(message, max_points)
+    return PointCloud(arrays.points, arrays.normals,
+                      viewpoint=None if arrays.normals is not None else np.zeros(3),
+                      frame_id=message.header.frame_id)
 
 
 @dataclass(frozen=True)

@@ -17,12 +17,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from fingertip_grasp_ros.core.hand import (
     FINGERTIP_LINKS, PROXIMAL_LIMITS, BarrettHand, coupled_joints)
 from fingertip_grasp_ros.core.mesh import TriangleMesh, sample_surface
 from fingertip_grasp_ros.core.quality import l1_quality
+from fingertip_grasp_ros.core.realize import SurfaceNormals
 
 
 @dataclass(frozen=True)
@@ -67,8 +67,8 @@ class TrueObject:
         from fingertip_grasp_ros.sim.scanner import VirtualDepthSensor
         self.mesh, self.hand = mesh, hand
         hand.load_object(mesh)
-        surface = VirtualDepthSensor(mesh).full_cloud(views=26, voxel=spacing)
-        self._tree, self._normals = cKDTree(surface.points), surface.normals
+        scan = VirtualDepthSensor(mesh).full_cloud(views=26, voxel=spacing)
+        self.surface = SurfaceNormals(scan.points, scan.normals)
         # Centre of mass and size from area-uniform samples (a scan over-samples what faces
         # the cameras).
         samples, _ = sample_surface(mesh, 20000, np.random.default_rng(0))
@@ -77,8 +77,7 @@ class TrueObject:
 
     def normals_at(self, positions: np.ndarray) -> np.ndarray:
         """Outward normals of the nearest dense-scan points, (n, 3)."""
-        _, nearest = self._tree.query(np.atleast_2d(positions))
-        return self._normals[nearest]
+        return self.surface(positions)
 
 
 def execute_grasp(obj: TrueObject, joint_positions, position, quat_xyzw, *,
@@ -129,13 +128,13 @@ def contact_tolerance(obj: TrueObject, contacts, radius: float, samples: int,
     Q > 0.
     """
     contacts = np.asarray(contacts, dtype=float)
-    neighbours = [obj._tree.query_ball_point(c, radius) for c in contacts]
+    surface = obj.surface
+    neighbours = [surface.within(c, radius) for c in contacts]
     if any(len(n) == 0 for n in neighbours):
         return 0.0
     stable = 0
     for _ in range(samples):
         index = [n[rng.integers(len(n))] for n in neighbours]
-        points = obj._tree.data[index]
-        stable += l1_quality(points, -obj._normals[index], obj.centroid, friction,
-                             obj.torque_scale, cone_edges) > 0
+        stable += l1_quality(surface.points[index], -surface.normals[index], obj.centroid,
+                             friction, obj.torque_scale, cone_edges) > 0
     return stable / samples

@@ -54,8 +54,8 @@ def render_fingertip_space(cloud: PointCloud, hierarchy: FingertipHierarchy, pat
 def _look_at_views(contacts: np.ndarray, quat_xyzw) -> tuple:
     """Two camera directions that show the contacts: from the side of the hand's approach axis,
     90 degrees apart, a little from beyond the fingertips so the palm does not hide them."""
-    import pybullet
-    approach = np.array(pybullet.getMatrixFromQuaternion(list(quat_xyzw))).reshape(3, 3)[:, 2]
+    from scipy.spatial.transform import Rotation
+    approach = Rotation.from_quat(quat_xyzw).as_matrix()[:, 2]
     helper = np.array([0.0, 0.0, 1.0]) if abs(approach[2]) < 0.9 else np.array([1.0, 0, 0])
     side = np.cross(approach, helper)
     side /= np.linalg.norm(side)

@@ -3,7 +3,6 @@ import json
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -14,12 +13,11 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.rosbag2 import Reader, Writer
 from rosbags.typesys import Stores, get_typestore
 from geometry_msgs.msg import PoseStamped
-from sensor_msgs.msg import PointCloud2
 
 from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
 from fingertip_grasp_ros.ros import bags
 from fingertip_grasp_ros.ros.planner_node import RESULT_QOS
-from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_ros_message
+from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_point_cloud, to_ros_message
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.tools.cli import main
 
@@ -61,7 +59,7 @@ def test_scan_then_replay_matches_planning_directly(tmp_path, bunny, manifold, s
     assert summary.successes >= 1 and not summary.errors
     with GraspPlanner(CONFIG, manifold=manifold) as planner:
         for record in records:
-            cloud = bags.cloud_from_message(clouds[record['index']].message)
+            cloud = to_point_cloud(clouds[record["index"]].message)
             direct = planner.plan(cloud, rng=np.random.default_rng([7, record['index']]))
             assert record['success'] == direct.success
             if direct.success:

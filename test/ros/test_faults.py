@@ -1,6 +1,5 @@
 """Faults and hostile input against the node (shared/ROBUSTNESS.md), each with what a user sees."""
 import logging
-import threading
 import time
 
 import numpy as np
