@@ -226,10 +226,15 @@ class PlannerNode(Node):
                                       deadline=time.monotonic() + settings['plan_timeout'])
                 success, message = self._report(planner, item, result)
             except Exception as error:  # the worker must outlive any planner failure
-                self.counters['failed'] += 1
-                success, message = False, f'planner error: {type(error).__name__}: {error}'
-                self.get_logger().error(message + '\n' + traceback.format_exc(limit=4),
-                                        throttle_duration_sec=_LOG_THROTTLE)
+                if not self.context.ok():
+                    # SIGINT/SIGTERM shut the context down while this plan ran: its results
+                    # cannot be published any more, and that is not a planner error.
+                    success, message = False, 'shutting down'
+                else:
+                    self.counters['failed'] += 1
+                    success, message = False, f'planner error: {type(error).__name__}: {error}'
+                    self.get_logger().error(message + '\n' + traceback.format_exc(limit=4),
+                                            throttle_duration_sec=_LOG_THROTTLE)
             finally:
                 self._busy = False
             if job is not None:
@@ -240,6 +245,8 @@ class PlannerNode(Node):
 
     def _report(self, planner: GraspPlanner, item: CloudInput, result: PlanResult):
         self.counters['planned'] += 1
+        if not self.context.ok():
+            return False, 'shutting down'  # nothing can be published on a shut-down context
         summary = (f'{result.rounds} rounds, {result.times.get("total", 0):.2f} s, '
                    f'{result.unit_count} fingertip units')
         if not result.success:
