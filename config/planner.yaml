@@ -62,7 +62,7 @@ planner_node:
     # k best distinct grasps published on grasp/candidates; an integer in [1, 100]
     grasp_count: 1
     # spacing of the object points for the palm clearance; a number in [0.001, 0.05] m
-    obstacle_voxel: 0.006
+    obstacle_voxel: 0.01
     # plan every new cloud as it arrives (latest wins)
     auto_plan: true
     # seconds a plan may take before it stops with a timeout; a number in (0, 3600] s

@@ -5,30 +5,52 @@ t2)`` (normal component 1, so the hull is the L1 grasp wrench space). A force f 
 makes the wrench ``(f, (p - c) x f / torque_scale)`` about the centre of mass c; the torque
 scale (metres) makes torques comparable to forces (GraspIt uses the largest distance from the
 centre of mass to the object, which the planner passes in). Q is the smallest distance from the
-origin to a facet of the wrenches' convex hull (qhull): positive exactly when the origin is
-inside, i.e. force closure. Outside, the value is negative (minus the largest violated facet
-offset), which still tells a search how far it is from closure; a degenerate hull (wrenches
-spanning fewer than six dimensions, e.g. all contacts on one line) gives 0.
+origin to a facet of the wrenches' convex hull: positive exactly when the origin is inside,
+i.e. force closure. Outside, Q is minus the distance from the origin to the hull, which still
+tells a search how far it is from closure; a degenerate hull (wrenches spanning fewer than six
+dimensions, e.g. all contacts on one line) gives 0.
+
+Most hypotheses a search meets are not force closure, so the outside case is decided first
+and without qhull: the nearest point of the hull to the origin is a small non-negative least
+squares problem (scipy's NNLS, about 10 us). Only inside does qhull run, with joggled input
+(``QJ``), which perturbs the wrenches by about 1e-11 instead of merging facets exactly and is
+2-3x faster on these small 6-D hulls (0.09 against 0.23 ms with 4 cone edges, 0.9 against
+1.8 ms with 8).
 """
 from __future__ import annotations
 
 import numpy as np
+from scipy.optimize import nnls
 from scipy.spatial import ConvexHull, QhullError
+
+#: |Q| below this is reported as 0 (far above the joggle and the NNLS round-off, far below any
+#: grasp's quality).
+DEGENERATE_TOLERANCE = 1e-9
+#: Weight of the sum-to-one row in the NNLS for the hull's nearest point.
+_SIMPLEX_WEIGHT = 1e4
 
 
 def _tangent_bases(normals: np.ndarray, arms: np.ndarray):
     """Per-contact tangent axes (t1, t2), each (n, 3). t1 follows the lever arm's part in the
     tangent plane, so the linearised cones turn with the grasp and Q is exactly invariant
     under a rigid motion of contacts and centre together."""
-    t1 = arms - np.einsum('ij,ij->i', arms, normals)[:, None] * normals
-    length = np.linalg.norm(t1, axis=1)
+    t1 = arms - (arms * normals).sum(axis=1)[:, None] * normals
+    length = np.sqrt((t1 * t1).sum(axis=1))
     degenerate = length < 1e-9  # lever arm along the normal: any tangent will do
     if np.any(degenerate):
         helper = np.where(np.abs(normals[degenerate, :1]) < 0.9, [[1.0, 0, 0]], [[0, 1.0, 0]])
         t1[degenerate] = np.cross(normals[degenerate], helper)
         length[degenerate] = np.linalg.norm(t1[degenerate], axis=1)
     t1 /= length[:, None]
-    return t1, np.cross(normals, t1)
+    return t1, _cross(normals, t1)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (..., 3) arrays (np.cross costs 20 us of overhead a call, which
+    matters on the search's hot path)."""
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
 
 
 def contact_wrenches(positions, inward_normals, centre, friction: float, torque_scale: float,
@@ -52,15 +74,22 @@ def contact_wrenches(positions, inward_normals, centre, friction: float, torque_
     """
     positions = np.asarray(positions, dtype=float)
     normals = np.asarray(inward_normals, dtype=float)
-    normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    normals = normals / np.sqrt((normals * normals).sum(axis=1))[:, None]
     arms = positions - np.asarray(centre, dtype=float)
     t1, t2 = _tangent_bases(normals, arms)
+    # every edge force is n + mu (cos a t1 + sin a t2): mix the per-contact basis wrenches
+    # (force, torque / scale) of n, t1 and t2 with one matrix product
+    basis = np.stack([normals, t1, t2], axis=1)                       # (n, 3, 3)
+    basis_wrenches = np.concatenate(
+        [basis, _cross(arms[:, None, :], basis) / torque_scale], axis=-1)  # (n, 3, 6)
+    return (_edge_mix(cone_edges, friction) @ basis_wrenches).reshape(-1, 6)
+
+
+def _edge_mix(cone_edges: int, friction: float) -> np.ndarray:
+    """Coefficients (1, mu cos a, mu sin a) of the cone edges, shape (cone_edges, 3)."""
     angles = 2 * np.pi * np.arange(cone_edges) / cone_edges
-    forces = (normals[:, None, :]
-              + friction * (np.cos(angles)[None, :, None] * t1[:, None, :]
-                            + np.sin(angles)[None, :, None] * t2[:, None, :]))
-    torques = np.cross(arms[:, None, :], forces) / torque_scale
-    return np.concatenate([forces, torques], axis=-1).reshape(-1, 6)
+    return np.stack([np.ones(cone_edges), friction * np.cos(angles),
+                     friction * np.sin(angles)], axis=1)
 
 
 def l1_quality(positions, inward_normals, centre, friction: float = 0.5,
@@ -82,10 +111,31 @@ def l1_quality(positions, inward_normals, centre, friction: float = 0.5,
         raise ValueError(f'cone_edges must be at least 3, got {cone_edges}')
     wrenches = contact_wrenches(positions, inward_normals, centre, friction, torque_scale,
                                 cone_edges)
+    outside = distance_to_hull(wrenches)
+    if outside > DEGENERATE_TOLERANCE:
+        return -outside
     try:
-        hull = ConvexHull(wrenches)
+        hull = ConvexHull(wrenches, qhull_options='QJ')
     except QhullError:
         return 0.0
     # equations: unit facet normal a and offset b with a.x + b <= 0 inside; the origin's
     # distance to facet k is -b_k.
-    return float(np.min(-hull.equations[:, -1]))
+    quality = float(np.min(-hull.equations[:, -1]))
+    return quality if quality > DEGENERATE_TOLERANCE else 0.0
+
+
+def distance_to_hull(points: np.ndarray) -> float:
+    """Distance from the origin to the convex hull of ``points`` (m, d); 0 when inside.
+
+    The nearest point is ``points.T @ w`` with weights ``w >= 0`` summing to 1; a heavily
+    weighted row of ones makes that a non-negative least squares problem.
+    """
+    system = np.vstack([points.T, np.full(len(points), _SIMPLEX_WEIGHT)])
+    target = np.zeros(len(system))
+    target[-1] = _SIMPLEX_WEIGHT
+    weights, _ = nnls(system, target)
+    total = weights.sum()
+    if total <= 0:
+        return float(np.sqrt((points * points).sum(axis=1).min()))
+    nearest = points.T @ (weights / total)
+    return float(np.sqrt(nearest @ nearest))

@@ -2,7 +2,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from fingertip_grasp_ros.core.quality import contact_wrenches, l1_quality
+from scipy.spatial import ConvexHull
+
+from fingertip_grasp_ros.core.quality import contact_wrenches, distance_to_hull, l1_quality
 
 
 def equator_grasp(radius=0.05):
@@ -74,3 +76,36 @@ def test_bad_parameters_are_rejected():
         l1_quality(positions, inward, np.zeros(3), torque_scale=0.0)
     with pytest.raises(ValueError, match='cone_edges'):
         l1_quality(positions, inward, np.zeros(3), cone_edges=2)
+
+
+def test_distance_to_hull_of_a_box_beside_the_origin_is_the_gap():
+    corners = np.array(np.meshgrid(*[[-1.0, 1.0]] * 6)).reshape(6, -1).T
+    box = corners + [3.0, 0, 0, 0, 0, 0]           # x in [2, 4]: 2 from the origin
+    assert distance_to_hull(box) == pytest.approx(2.0, abs=1e-6)
+    assert distance_to_hull(corners) < 1e-9  # the origin is inside
+
+
+def test_positive_quality_is_the_exact_hulls_facet_distance(rng):
+    """The fast path (NNLS, joggled qhull) gives what the exact hull gives, and the sign agrees
+    on random triples, inside and outside."""
+    signs = set()
+    for _ in range(200):
+        positions = rng.normal(0, 0.05, (3, 3))
+        inward = -positions / np.linalg.norm(positions, axis=1, keepdims=True)
+        inward += rng.normal(0, 0.4, (3, 3))
+        quality = l1_quality(positions, inward, np.zeros(3), 0.5, 0.05, cone_edges=4)
+        wrenches = contact_wrenches(positions, inward, np.zeros(3), 0.5, 0.05, cone_edges=4)
+        exact = float(np.min(-ConvexHull(wrenches).equations[:, -1]))
+        assert (quality > 0) == (exact > 1e-9)
+        if quality > 0:
+            assert quality == pytest.approx(exact, abs=1e-8)
+        else:  # outside: minus the distance to the hull, at least the violated facet offset
+            assert quality <= exact + 1e-9
+        signs.add(quality > 0)
+    assert signs == {True, False}
+
+
+def test_collinear_contacts_are_degenerate_and_give_zero():
+    positions = np.array([[0.0, 0, 0], [0.01, 0, 0], [0.02, 0, 0]])
+    inward = np.array([[0.0, 1, 0], [0.0, -1, 0], [0.0, 1, 0]])
+    assert l1_quality(positions, inward, np.array([0.01, 0, 0]), 0.5, 0.05) == 0.0
