@@ -63,6 +63,8 @@ planner_node:
     grasp_count: 1
     # spacing of the object points for the palm clearance; a number in [0.001, 0.05] m
     obstacle_voxel: 0.01
+    # spacing of the cloud points the collision surface is made of; a number in [0.001, 0.05] m
+    surface_spacing: 0.004
     # plan every new cloud as it arrives (latest wins)
     auto_plan: true
     # seconds a plan may take before it stops with a timeout; a number in (0, 3600] s

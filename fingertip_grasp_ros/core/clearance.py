@@ -88,9 +88,12 @@ def palm_intrusion(points, rotations, translations) -> np.ndarray:
     translations = np.asarray(translations, dtype=float)
     if len(points) == 0:
         return np.zeros(len(rotations))
-    # hand-frame coordinates (x - t) R, i.e. R^T (x - t) per row, for every pose at once
-    local = np.matmul(points[None] - translations[:, None], rotations)
+    # hand-frame coordinates R^T (x - t), as rows x R - t R, for every pose in one product
+    count = len(rotations)
+    stacked = rotations.transpose(1, 0, 2).reshape(3, 3 * count)
+    offsets = np.einsum('ki,kij->kj', translations, rotations).reshape(-1)
+    local = (points @ stacked - offsets).reshape(len(points), count, 3)
     height = local[..., 2]
     inside = ((local[..., 0] ** 2 + local[..., 1] ** 2 < PALM_RADIUS ** 2)
               & (height < PALM_TOP) & (height > PALM_BOTTOM))
-    return np.where(inside, PALM_TOP - height, 0.0).max(axis=1)
+    return np.where(inside, PALM_TOP - height, 0.0).max(axis=0)

@@ -56,6 +56,9 @@ class PlannerConfig:
         Spacing of the object points used for the palm clearance (m): 1 cm keeps a third of
         the points of 6 mm on the bunny (1 000 against 3 000) at the same success rate, and
         the exact collision check in realisation has the last word. Range [0.001, 0.05] m.
+    surface_spacing : float
+        Spacing of the cloud points the collision surface is pivoted over (m). Range
+        [0.001, 0.05] m.
     """
 
     fingertip_radius: float = tunable(BARRETT_FINGERTIP_RADII['r1'], 0.002, 0.1,
@@ -91,6 +94,7 @@ class PlannerConfig:
     time_budget: float = tunable(10.0, 0, 3600, low_open=True, unit='s')
     grasp_count: int = tunable(1, 1, 100)
     obstacle_voxel: float = tunable(0.01, 0.001, 0.05, unit='m')
+    surface_spacing: float = tunable(0.004, 0.001, 0.05, unit='m')
 
     def __post_init__(self):
         validate_tunables(self)
@@ -237,7 +241,8 @@ def cloud_digest(cloud: PointCloud, config: PlannerConfig) -> str:
         digest.update(np.ascontiguousarray(cloud.normals).tobytes())
     digest.update(repr((cloud.frame_id, config.fingertip_radius, config.levels,
                         config.top_cells, config.alpha, config.max_normal_deviation_deg,
-                        config.max_planarity, config.obstacle_voxel)).encode())
+                        config.max_planarity, config.obstacle_voxel,
+                        config.surface_spacing)).encode())
     return digest.hexdigest()
 
 
@@ -323,7 +328,8 @@ class GraspPlanner:
         hierarchy = build_hierarchy(space, config.stage(HierarchyConfig)) if len(space) else None
         times['hierarchy'] = time.perf_counter() - start
         start = time.perf_counter()
-        surface = reconstruct_surface(working) if len(space) >= 3 else None
+        surface = (reconstruct_surface(working, config.surface_spacing) if len(space) >= 3
+                   else None)
         times['surface'] = time.perf_counter() - start
         obstacles = voxel_downsample(working, config.obstacle_voxel).points
         self._prepared = PreparedCloud(digest, working, hierarchy, surface, obstacles,

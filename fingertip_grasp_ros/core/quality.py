@@ -19,6 +19,8 @@ squares problem (scipy's NNLS, about 10 us). Only inside does qhull run, with jo
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from scipy.optimize import nnls
 from scipy.spatial import ConvexHull, QhullError
@@ -82,14 +84,18 @@ def contact_wrenches(positions, inward_normals, centre, friction: float, torque_
     basis = np.stack([normals, t1, t2], axis=1)                       # (n, 3, 3)
     basis_wrenches = np.concatenate(
         [basis, _cross(arms[:, None, :], basis) / torque_scale], axis=-1)  # (n, 3, 6)
-    return (_edge_mix(cone_edges, friction) @ basis_wrenches).reshape(-1, 6)
+    return (_edge_mix(int(cone_edges), float(friction)) @ basis_wrenches).reshape(-1, 6)
 
 
+@functools.lru_cache(maxsize=64)
 def _edge_mix(cone_edges: int, friction: float) -> np.ndarray:
-    """Coefficients (1, mu cos a, mu sin a) of the cone edges, shape (cone_edges, 3)."""
+    """Coefficients (1, mu cos a, mu sin a) of the cone edges, shape (cone_edges, 3); cached
+    (a search asks for the same few thousands of times), so read-only."""
     angles = 2 * np.pi * np.arange(cone_edges) / cone_edges
-    return np.stack([np.ones(cone_edges), friction * np.cos(angles),
-                     friction * np.sin(angles)], axis=1)
+    mix = np.stack([np.ones(cone_edges), friction * np.cos(angles),
+                    friction * np.sin(angles)], axis=1)
+    mix.flags.writeable = False
+    return mix
 
 
 def l1_quality(positions, inward_normals, centre, friction: float = 0.5,

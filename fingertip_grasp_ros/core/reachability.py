@@ -38,6 +38,7 @@ _log = logging.getLogger(__name__)
 #: Bump when the code or the sampling changes meaning, so old caches are not reused.
 MANIFOLD_FORMAT = 1
 _PAIRS = ((0, 1), (0, 2), (1, 2))
+_PAIR_INDEX = (np.array([i for i, _ in _PAIRS]), np.array([j for _, j in _PAIRS]))
 
 
 @dataclass(frozen=True)
@@ -86,10 +87,12 @@ def contact_codes(positions, normals, distance_scale: float) -> np.ndarray:
     """
     positions = np.asarray(positions, dtype=float)
     normals = np.asarray(normals, dtype=float)
-    distances = [np.linalg.norm(positions[..., i, :] - positions[..., j, :], axis=-1)
-                 for i, j in _PAIRS]
-    turns = [np.linalg.norm(normals[..., i, :] - normals[..., j, :], axis=-1) for i, j in _PAIRS]
-    return np.stack([d / distance_scale for d in distances] + turns, axis=-1)
+    first, second = _PAIR_INDEX
+    # one array op per quantity for all pairs: this runs for every hypothesis of a search
+    gaps = positions[..., first, :] - positions[..., second, :]
+    turns = normals[..., first, :] - normals[..., second, :]
+    return np.concatenate([np.sqrt((gaps * gaps).sum(axis=-1)) / distance_scale,
+                           np.sqrt((turns * turns).sum(axis=-1))], axis=-1)
 
 
 @dataclass(frozen=True, eq=False)

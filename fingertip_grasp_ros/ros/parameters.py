@@ -51,6 +51,7 @@ _DESCRIPTIONS = {
     'time_budget': 'seconds of restarts before giving up',
     'grasp_count': 'k best distinct grasps published on grasp/candidates',
     'obstacle_voxel': 'spacing of the object points for the palm clearance',
+    'surface_spacing': 'spacing of the cloud points the collision surface is made of',
 }
 
 

@@ -3,7 +3,7 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.spatial import cKDTree
 
-from conftest import grid_plate
+from shapes import grid_plate
 from fingertip_grasp_ros.core.cloud import PointCloud
 from fingertip_grasp_ros.core.fingertip_space import (
     BARRETT_FINGERTIP_RADII, FingertipSpaceConfig, build_fingertip_space, fingertip_radius)
