@@ -53,6 +53,8 @@ planner_node:
     min_quality: 0.001
     # distance palm, knuckles and proximal links must keep from the object; a number in [0, 0.05] m
     body_clearance: 0.001
+    # hand starts taken through descent, closing and checks per hypothesis; an integer in [1, 100]
+    attempts: 1
     # samples of the reachability manifold (read-only); an integer in [10, 1e+07] (read-only)
     reachability_samples: 20000
     # restarts of Algorithm 1 before giving up; an integer in [1, 10000]

@@ -23,14 +23,15 @@ def _start(objective: GraspObjective, rng) -> tuple:
     return tuple(int(c) for c in rng.choice(units, 3, replace=False))
 
 
-def flat_search(objective: GraspObjective, rng: np.random.Generator, budget: int
-                ) -> SearchResult:
-    """Hill climbing with Eq. 6 acceptance over level 0, for ``budget`` evaluations."""
+def flat_search(objective: GraspObjective, rng: np.random.Generator, budget: int,
+                exclude=frozenset()) -> SearchResult:
+    """Hill climbing with Eq. 6 acceptance over level 0, for ``budget`` evaluations; the best
+    hypothesis not in ``exclude`` (see :func:`.search.multilevel_search`)."""
     layer = objective.hierarchy.levels[0]
     start_count = objective.evaluations
     current = _start(objective, rng)
     value = objective(0, current)
-    best, trace = (current, value), []
+    best, trace = None, []
     steps = 0
     while objective.evaluations - start_count < budget and steps < 50 * budget:
         steps += 1
@@ -48,21 +49,25 @@ def flat_search(objective: GraspObjective, rng: np.random.Generator, budget: int
             if _accept(value.psi, candidate_value.psi, objective.config.temperature, rng):
                 current, value = candidate, candidate_value
         trace.append((0, value.psi, value.quality, value.residual))
-        if value.psi > best[1].psi:
+        if current not in exclude and (best is None or value.psi > best[1].psi):
             best = (current, value)
+    best = best or (current, value)
     return SearchResult(best[0], best[1], trace, objective.evaluations)
 
 
-def random_search(objective: GraspObjective, rng: np.random.Generator, budget: int
-                  ) -> SearchResult:
-    """The best of uniformly random distinct triples, for ``budget`` evaluations."""
+def random_search(objective: GraspObjective, rng: np.random.Generator, budget: int,
+                  exclude=frozenset()) -> SearchResult:
+    """The best of uniformly random distinct triples not in ``exclude``, for ``budget``
+    evaluations."""
     start_count = objective.evaluations
     best, trace, draws = None, [], 0
     while objective.evaluations - start_count < budget and draws < 50 * budget:
         draws += 1
         cells = _start(objective, rng)
         value = objective(0, cells)
-        if best is None or value.psi > best[1].psi:
+        if cells not in exclude and (best is None or value.psi > best[1].psi):
             best = (cells, value)
-        trace.append((0, best[1].psi, best[1].quality, best[1].residual))
+        if best is not None:
+            trace.append((0, best[1].psi, best[1].quality, best[1].residual))
+    best = best or (cells, value)
     return SearchResult(best[0], best[1], trace, objective.evaluations)

@@ -89,6 +89,7 @@ class PlannerConfig:
     candidate_samples: int = RealizationConfig.__dataclass_fields__['candidate_samples']
     min_quality: float = RealizationConfig.__dataclass_fields__['min_quality']
     body_clearance: float = RealizationConfig.__dataclass_fields__['body_clearance']
+    attempts: int = RealizationConfig.__dataclass_fields__['attempts']
     reachability_samples: int = tunable(20000, 10, 10 ** 7)
     max_rounds: int = tunable(20, 1, 10000)
     time_budget: float = tunable(10.0, 0, 3600, low_open=True, unit='s')
@@ -257,7 +258,7 @@ class GraspPlanner:
     manifold : ReachabilityManifold, optional
         Built (or loaded from the cache) on first use when not given.
     search : callable, optional
-        ``search(objective, rng) -> SearchResult`` run in each round; Algorithm 1
+        ``search(objective, rng, exclude=tried) -> SearchResult`` run in each round; Algorithm 1
         (:func:`~fingertip_grasp_ros.core.search.multilevel_search`) by default. The
         evaluation passes the baselines of :mod:`~fingertip_grasp_ros.core.baselines` here.
 
@@ -401,7 +402,7 @@ class GraspPlanner:
                 break
             result.rounds += 1
             start = time.perf_counter()
-            outcome = self.search(objective, rng)
+            outcome = self.search(objective, rng, exclude=tried)
             result.times['search'] += time.perf_counter() - start
             if outcome.cells in tried:
                 result.round_reasons.append('the search returned a hypothesis already tried')

@@ -17,8 +17,9 @@ reachability sample g:
 4. *Checks.* (a) every finger touches with its distal link; (b) no other link (palm, knuckles,
    proximal links) touches or penetrates the object; (c) the grasp on C+ is force closure,
    Q > 0, with the object's surface normals at C+ (from the cloud, which is more reliable than
-   a mesh's closest-point normal at zero distance); (d) the reachability residual of C* is at
-   most ``max_residual``. The first failed check is the reason.
+   a mesh's closest-point normal at zero distance). The first failed check is the reason.
+   A hypothesis whose reachability residual exceeds ``max_residual`` is refused before any of
+   this. Steps 2-4 run from up to ``attempts`` clear starts (nearest samples first).
 """
 from __future__ import annotations
 
@@ -69,6 +70,10 @@ class RealizationConfig:
     body_clearance : float
         In the final check, the palm, knuckles and proximal links must stay this far from the
         object. Range [0, 0.05] m.
+    attempts : int
+        Clear starts (of the ``candidate_samples``) taken through descent, closing and the
+        checks before the hypothesis is given up; the first failure is the reason.
+        Range [1, 100].
     """
 
     normal_weight: float = tunable(0.02, 0, 1, unit='m')
@@ -81,6 +86,7 @@ class RealizationConfig:
     candidate_samples: int = tunable(16, 1, 1000)
     min_quality: float = tunable(1e-3, 0, 1)
     body_clearance: float = tunable(1e-3, 0, 0.05, unit='m')
+    attempts: int = tunable(1, 1, 100)
 
     def __post_init__(self):
         validate_tunables(self)
@@ -231,9 +237,9 @@ class Realizer:
     def _preshape(self, actuated) -> np.ndarray:
         return np.maximum(actuated[1:] - self.config.preshape_opening, PROXIMAL_LIMITS[0])
 
-    def _clear_start(self, contacts, normals, samples):
-        """The first sample whose aligned, pre-shaped hand keeps the palm and knuckles off the
-        object: ``(position, rotation, actuated)`` or None."""
+    def _clear_starts(self, contacts, normals, samples):
+        """The samples whose aligned, pre-shaped hand keeps the palm and knuckles off the
+        object, nearest first: yields ``(position, rotation, actuated)``."""
         manifold = self.manifold
         for index in samples:
             actuated = manifold.actuated[index]
@@ -242,8 +248,7 @@ class Realizer:
             self.hand.set_pose(position, rotation.as_quat())
             self.hand.set_configuration(actuated[0], self._preshape(actuated))
             if self._palm_clear():
-                return position, rotation, actuated
-        return None
+                yield position, rotation, actuated
 
     def realize(self, contacts, normals, first_sample: int | None = None) -> Realization:
         """Realise contact hypothesis C* (see the module docstring).
@@ -264,15 +269,33 @@ class Realizer:
         residual = float(residuals[0])
         if first_sample is not None:
             samples = [int(first_sample)] + [int(i) for i in samples if i != first_sample]
+        if residual > self.config.max_residual:
+            return self._failure(f'reachability residual {residual:.3g} above '
+                                 f'{self.config.max_residual:g}')
+        failures = []
+        for start in self._clear_starts(contacts, normals, samples):
+            outcome = self._attempt(contacts, normals, start, residual)
+            if outcome.success:
+                return outcome
+            failures.append(outcome)
+            if len(failures) >= self.config.attempts:
+                break
+        if not failures:
+            return self._failure(f'none of the {len(samples)} nearest hand configurations '
+                                 'aligns without the palm or inner links hitting the object')
+        return failures[0]
+
+    def _failure(self, reason: str) -> Realization:
+        """A failure before any closing: the hand as it is, no contacts."""
+        position, quat = self.hand.pose()
+        nowhere = np.full((3, 3), np.nan)
+        return Realization(False, reason, self.hand.joint_positions(), position, quat, nowhere,
+                           nowhere, 0.0, float('inf'))
+
+    def _attempt(self, contacts, normals, start, residual: float) -> Realization:
+        """Steps 2-4 from one clear start ``(position, rotation, actuated)``."""
         realised = np.full((3, 3), np.nan)
         outward = np.full((3, 3), np.nan)
-        start = self._clear_start(contacts, normals, samples)
-        if start is None:
-            position, quat = self.hand.pose()
-            return Realization(False, f'none of the {len(samples)} nearest hand configurations '
-                               'aligns without the palm or inner links hitting the object',
-                               self.hand.joint_positions(), position, quat, realised, outward,
-                               0.0, float('inf'))
         position, rotation, actuated = self.descend(contacts, normals, *start)
         self.hand.set_pose(position, rotation.as_quat())
         self.hand.set_configuration(actuated[0], self._preshape(actuated))
@@ -308,8 +331,5 @@ class Realizer:
         if not quality > self.config.min_quality:
             return result(f'realised contacts are not force closure (Q = {quality:.3g})',
                           quality)
-        if residual > self.config.max_residual:
-            return result(f'reachability residual {residual:.3g} above '
-                          f'{self.config.max_residual:g}', quality)
         return result('', quality)
 

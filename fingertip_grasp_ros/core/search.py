@@ -173,9 +173,14 @@ def _accept(current: float, candidate: float, temperature: float, rng) -> bool:
     return 1.0 / (1.0 + np.exp(exponent)) >= rng.random()
 
 
-def multilevel_search(objective: GraspObjective, rng: np.random.Generator | None = None
-                      ) -> SearchResult:
+def multilevel_search(objective: GraspObjective, rng: np.random.Generator | None = None,
+                      exclude=frozenset()) -> SearchResult:
     """Run Algorithm 1 once over ``objective.hierarchy``.
+
+    The result is the best level-0 hypothesis the run visited that is not in ``exclude``
+    (cells tuples: the planner passes those already realised and failed, so a restart that
+    climbs back to one of them still returns something new); the last one visited when every
+    visited hypothesis is excluded.
 
     Raises
     ------
@@ -208,7 +213,8 @@ def multilevel_search(objective: GraspObjective, rng: np.random.Generator | None
                     if _accept(value.psi, candidate_value.psi, config.temperature, rng):
                         current, value = candidate, candidate_value
             trace.append((level, value.psi, value.quality, value.residual))
-            if level == 0 and (best is None or value.psi > best[1].psi):
+            if (level == 0 and current not in exclude
+                    and (best is None or value.psi > best[1].psi)):
                 best = (current, value)
         if level == 0 and best is None:
             best = (current, value)

@@ -46,6 +46,7 @@ _DESCRIPTIONS = {
     'candidate_samples': 'reachability samples tried when aligning the hand',
     'min_quality': 'Q the realised contacts must exceed',
     'body_clearance': 'distance palm, knuckles and proximal links must keep from the object',
+    'attempts': 'hand starts taken through descent, closing and checks per hypothesis',
     'reachability_samples': 'samples of the reachability manifold (read-only)',
     'max_rounds': 'restarts of Algorithm 1 before giving up',
     'time_budget': 'seconds of restarts before giving up',
