@@ -2,6 +2,10 @@
 
     .venv/bin/python bench/planner_bench.py [--plans N] [--profile]
 
+Views: the merged full scan; the single view ``scan_object(partial=True)`` uses
+(DEFAULT_VIEW_DIRECTION, front right at 25 degrees elevation, which offers no force-closure
+triple at mu = 0.5); and a single view from the side at 30 degrees elevation, which does.
+
 Prints a Markdown table: success over N seeded plans, mean rounds, median time per round
 (search + realisation of one round), and the per-stage times of the first (uncached) plan.
 With --profile, the top functions of a cProfile run of the r1 full-view plans.
@@ -17,7 +21,10 @@ import numpy as np
 
 from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
 from fingertip_grasp_ros.sim.objects import load_object
-from fingertip_grasp_ros.sim.scanner import scan_object
+from fingertip_grasp_ros.sim.scanner import VirtualDepthSensor, scan_object
+
+#: From the side (azimuth 90 degrees) at 30 degrees elevation: circling_directions(8)[2].
+SIDE_VIEW = np.array([0.0, np.cos(np.radians(30)), np.sin(np.radians(30))])
 
 
 def run(cloud, radius, plans):
@@ -40,8 +47,12 @@ def main():
     print('| view | r | units | stable | rounds (mean) | time/round (median) | '
           'space | hierarchy | surface | search/round | realisation/round |')
     print('|---|---|---|---|---|---|---|---|---|---|---|')
-    for partial in (False, True):
-        cloud = scan_object(mesh, partial=partial, rng=np.random.default_rng(0))
+    sensor = VirtualDepthSensor(mesh)
+    clouds = {'full': scan_object(mesh, rng=np.random.default_rng(0)),
+              'partial (default view)': scan_object(mesh, partial=True,
+                                                    rng=np.random.default_rng(0)),
+              'partial (side view)': sensor.partial_cloud(SIDE_VIEW, rng=np.random.default_rng(0))}
+    for view, cloud in clouds.items():
         for name, radius in (('r1', 0.0115), ('r2', 0.026)):
             results = run(cloud, radius, args.plans)
             per_round = [(r.times['search'] + r.times['realization']) / r.rounds
@@ -49,7 +60,7 @@ def main():
             search = np.median([r.times['search'] / r.rounds for r in results if r.rounds])
             realise = np.median([r.times['realization'] / r.rounds for r in results if r.rounds])
             first = results[0].times
-            print(f'| {"partial" if partial else "full"} | {name} | {results[0].unit_count} | '
+            print(f'| {view} | {name} | {results[0].unit_count} | '
                   f'{sum(r.success for r in results)}/{len(results)} | '
                   f'{np.mean([r.rounds for r in results]):.2f} | {np.median(per_round):.3f} s | '
                   f'{first["fingertip_space"]:.3f} s | {first["hierarchy"]:.3f} s | '

@@ -66,7 +66,7 @@ planner_node:
     # spacing of the object points for the palm clearance; a number in [0.001, 0.05] m
     obstacle_voxel: 0.01
     # spacing of the cloud points the collision surface is made of; a number in [0.001, 0.05] m
-    surface_spacing: 0.004
+    surface_spacing: 0.003
     # plan every new cloud as it arrives (latest wins)
     auto_plan: true
     # seconds a plan may take before it stops with a timeout; a number in (0, 3600] s

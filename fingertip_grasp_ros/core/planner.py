@@ -57,8 +57,9 @@ class PlannerConfig:
         the points of 6 mm on the bunny (1 000 against 3 000) at the same success rate, and
         the exact collision check in realisation has the last word. Range [0.001, 0.05] m.
     surface_spacing : float
-        Spacing of the cloud points the collision surface is pivoted over (m). Range
-        [0.001, 0.05] m.
+        Spacing of the cloud points the collision surface is pivoted over (m): 4 mm makes a
+        third fewer triangles and 25 ms shorter rounds, but partial views then passed 15 of 32
+        plans against 19 of 32 at 3 mm. Range [0.001, 0.05] m.
     """
 
     fingertip_radius: float = tunable(BARRETT_FINGERTIP_RADII['r1'], 0.002, 0.1,
@@ -95,7 +96,7 @@ class PlannerConfig:
     time_budget: float = tunable(10.0, 0, 3600, low_open=True, unit='s')
     grasp_count: int = tunable(1, 1, 100)
     obstacle_voxel: float = tunable(0.01, 0.001, 0.05, unit='m')
-    surface_spacing: float = tunable(0.004, 0.001, 0.05, unit='m')
+    surface_spacing: float = tunable(0.003, 0.001, 0.05, unit='m')
 
     def __post_init__(self):
         validate_tunables(self)
