@@ -298,7 +298,7 @@ def main(args=None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.parse_args(argv[:ros_start])
     rclpy.init(args=['planner_node'] + argv)
-    node = None
+    node = executor = None
     try:
         node = PlannerNode()
         executor = MultiThreadedExecutor(num_threads=4)
@@ -309,6 +309,11 @@ def main(args=None) -> int:
     finally:
         if node is not None:
             node.stop()
+        if executor is not None:
+            # its thread pool is otherwise joined only at interpreter exit, after whatever
+            # callback is still running
+            executor.shutdown(timeout_sec=5.0)
+        if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -3,7 +3,9 @@
 For every object, fingertip radius and run: scan the object with the virtual sensor (full or
 one view, optional noise; the same cloud for every method of that run), plan, then *execute*
 the planned grasp on the ground-truth mesh (:mod:`~fingertip_grasp_ros.sim.execute`) and judge
-it there. Methods: ``hfts`` (Algorithm 1 over the hierarchy), ``flat`` (hill climbing over
+it there: *Stable* as in the paper (force closure of the contacts the closing fingers find),
+and *Held* from physics (:mod:`~fingertip_grasp_ros.sim.held`: close with the Barrett's force
+limits, lift, shake). Methods: ``hfts`` (Algorithm 1 over the hierarchy), ``flat`` (hill climbing over
 level 0 only) and ``random`` (uniform triples); the baselines get, per round, the median
 number of objective evaluations Algorithm 1 made per round on that object and radius in this
 evaluation, so the comparison is on one budget and one machine.
@@ -78,6 +80,7 @@ def _resources(task: Task):
 def run_task(task: Task) -> dict:
     """Scan, plan, execute and judge one run; a JSON-ready record."""
     from fingertip_grasp_ros.sim.execute import contact_tolerance, execute_grasp
+    from fingertip_grasp_ros.sim.held import held_test
     from fingertip_grasp_ros.sim.scanner import scan_object
 
     (mesh, truth), planner = _resources(task)
@@ -89,7 +92,7 @@ def run_task(task: Task) -> dict:
               'run': task.run, 'units': result.unit_count, 'planned': result.success,
               'rounds': result.rounds, 'time': time.perf_counter() - started,
               'evaluations': result.evaluations, 'budget': task.budget,
-              'reason': result.reason, 'stable': False}
+              'reason': result.reason, 'stable': False, 'held': False}
     record['time_per_round'] = record['time'] / max(result.rounds, 1)
     if result.success:
         grasp = result.grasp
@@ -99,6 +102,11 @@ def run_task(task: Task) -> dict:
         record.update(stable=execution.stable, true_quality=execution.quality,
                       execution=execution.reason, other_links=list(execution.other_links),
                       planned_quality=grasp.quality, grasp=grasp.to_dict())
+        hold = held_test(mesh, grasp.joint_positions, grasp.position, grasp.quat_xyzw,
+                         friction=task.friction,
+                         preshape_opening=planner.config.preshape_opening)
+        record.update(held=hold.held, held_reason=hold.reason, held_drift=hold.drift,
+                      mass=hold.mass)
         if task.method == 'hfts':
             rng = np.random.default_rng([task.seed, task.run, 2])
             for size in (1, 2):
@@ -209,6 +217,7 @@ def summarise(records, objects, radii, methods) -> list[dict]:
                     'object': o, 'radius': rn, 'method': m, 'runs': len(group),
                     'units': int(np.median([r['units'] for r in group])),
                     'stable_pct': 100 * np.mean([r['stable'] for r in group]),
+                    'held_pct': 100 * np.mean([r.get('held', False) for r in group]),
                     'planned_pct': 100 * len(passed) / len(group),
                     'rounds': float(np.mean([r['rounds'] for r in passed])) if passed else None,
                     'time_per_round': float(np.mean([r['time_per_round'] for r in group])),
@@ -224,7 +233,7 @@ def summarise(records, objects, radii, methods) -> list[dict]:
 
 COLUMNS = [('object', 'Object'), ('radius', 'r'), ('method', 'method'), ('units', '#units'),
            ('stable_pct', 'Stable %'), ('rounds', 'Rounds'), ('time_per_round', 'Time/Round'),
-           ('runs', 'runs'), ('planned_pct', 'planned %'), ('time_to_grasp', 'time to grasp'),
+           ('held_pct', 'Held %'), ('runs', 'runs'), ('planned_pct', 'planned %'), ('time_to_grasp', 'time to grasp'),
            ('evaluations_to_grasp', 'evaluations to grasp'), ('tolerance_1r', 'tolerance 1 r'),
            ('tolerance_2r', 'tolerance 2 r')]
 
@@ -232,7 +241,7 @@ COLUMNS = [('object', 'Object'), ('radius', 'r'), ('method', 'method'), ('units'
 def _cell(key, value) -> str:
     if value is None:
         return '–'
-    if key in ('stable_pct', 'planned_pct'):
+    if key in ('stable_pct', 'held_pct', 'planned_pct'):
         return f'{value:.0f}'
     if key in ('time_per_round', 'time_to_grasp'):
         return f'{value:.2f} s'

@@ -174,4 +174,10 @@ def test_publish_plays_a_bag_into_a_running_node(tmp_path, bunny, manifold, ros_
         assert poses[0].header.frame_id == 'camera_depth_optical'
     finally:
         node.terminate()
-        node.wait(20)
+        try:
+            node.wait(20)
+        except subprocess.TimeoutExpired:
+            node.kill()
+            output, _ = node.communicate(timeout=10)
+            raise AssertionError('planner_node did not exit within 20 s of SIGTERM; its '
+                                 'last output:\n' + output[-3000:])

@@ -16,7 +16,7 @@ def test_evaluate_writes_tables_and_resumes(tmp_path, capsys, manifold):
             '--out', str(out), '--max-rounds', '10', '--plot']
     assert main(args) == 0
     printed = capsys.readouterr().out
-    assert '| Object | r | method | #units | Stable % | Rounds | Time/Round |' in printed
+    assert '| Object | r | method | #units | Stable % | Rounds | Time/Round | Held % |' in printed
     records = [json.loads(line) for line in (out / 'runs.jsonl').read_text().splitlines()]
     assert len(records) == 6
     assert {r['method'] for r in records} == {'hfts', 'flat', 'random'}
@@ -27,6 +27,10 @@ def test_evaluate_writes_tables_and_resumes(tmp_path, capsys, manifold):
         assert record['units'] > 3 and record['rounds'] >= 1
         if record['stable']:
             assert record['planned'] and record['true_quality'] > 0
+        if record['planned']:  # the physics verdict, with its reason when not held
+            assert record['held'] == (record['held_reason'] == '') and record['mass'] > 0
+        else:
+            assert not record['held']
     assert any(r['planned'] for r in hfts)
     assert all(0 <= r['tolerance_1r'] <= 1 for r in hfts if r['planned'])
     csv_lines = (out / 'results.csv').read_text().splitlines()

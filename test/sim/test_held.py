@@ -1,0 +1,58 @@
+"""The physics hold test: a planned grasp on the milk box holds through lift and shake; the
+same grasp drops a far heavier box; a hand that does not reach the object holds nothing."""
+import os
+
+import numpy as np
+import pytest
+
+from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+from fingertip_grasp_ros.sim.held import convex_decomposition, held_test
+from fingertip_grasp_ros.sim.objects import load_object
+
+
+@pytest.fixture(scope='module')
+def milk_box():
+    return load_object('milk_box')
+
+
+@pytest.fixture(scope='module')
+def milk_box_grasps(manifold, milk_box_cloud):
+    with GraspPlanner(PlannerConfig(), manifold=manifold) as planner:
+        results = [planner.plan(milk_box_cloud, rng=np.random.default_rng(seed))
+                   for seed in (1, 2, 3)]
+    grasps = [r.grasp for r in results if r.success]
+    assert grasps, 'the planner found no grasp on the milk box'
+    return grasps
+
+
+def test_a_planned_grasp_on_the_milk_box_holds_through_lift_and_shake(milk_box,
+                                                                      milk_box_grasps):
+    verdicts = [held_test(milk_box, g.joint_positions, g.position, g.quat_xyzw)
+                for g in milk_box_grasps]
+    held = [v for v in verdicts if v.held]
+    assert held, [v.reason for v in verdicts]
+    assert all(v.reason == '' and v.drift <= 0.03 for v in held)
+    assert held[0].mass == pytest.approx(400 * 0.07 * 0.07 * 0.2, rel=0.01)
+
+
+def test_a_much_heavier_box_is_not_held_by_the_same_grasp(milk_box, milk_box_grasps):
+    grasp = milk_box_grasps[0]
+    verdict = held_test(milk_box, grasp.joint_positions, grasp.position, grasp.quat_xyzw,
+                        density=100_000.0)  # 98 kg: far past the fingers' force limits
+    assert not verdict.held
+    assert verdict.reason == 'dropped' or verdict.reason.startswith('slipped')
+
+
+def test_a_hand_away_from_the_object_holds_nothing(milk_box, milk_box_grasps):
+    grasp = milk_box_grasps[0]
+    verdict = held_test(milk_box, grasp.joint_positions, grasp.position + [0.0, 0.0, 0.5],
+                        grasp.quat_xyzw)
+    assert not verdict.held
+    assert verdict.reason == '0 of 3 fingertips touch after closing'
+
+
+def test_convex_decomposition_is_cached_by_mesh(milk_box, tmp_path):
+    path = convex_decomposition(milk_box, cache_dir=str(tmp_path))
+    assert os.path.getsize(path) > 0
+    assert convex_decomposition(milk_box, cache_dir=str(tmp_path)) == path
+    assert len(os.listdir(tmp_path)) == 1
