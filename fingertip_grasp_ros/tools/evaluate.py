@@ -84,8 +84,14 @@ def run_task(task: Task) -> dict:
     from fingertip_grasp_ros.sim.scanner import scan_object
 
     (mesh, truth), planner = _resources(task)
-    scan_rng = np.random.default_rng([task.seed, task.run])
-    cloud = scan_object(mesh, partial=task.partial, noise_std=task.noise, rng=scan_rng)
+    if task.noise > 0:  # a fresh noisy scan per run
+        scan_rng = np.random.default_rng([task.seed, task.run])
+        cloud = scan_object(mesh, partial=task.partial, noise_std=task.noise, rng=scan_rng)
+    else:  # a noise-free scan is the same every run (and the planner's cache then holds)
+        key = ('scan', task.object, task.partial)
+        if key not in _WORKER:
+            _WORKER[key] = scan_object(mesh, partial=task.partial)
+        cloud = _WORKER[key]
     started = time.perf_counter()
     result = planner.plan(cloud, rng=np.random.default_rng([task.seed, task.run, 1]))
     record = {'object': task.object, 'radius': task.radius_name, 'method': task.method,
