@@ -38,6 +38,17 @@ from fingertip_grasp_ros.core.reachability import ReachabilityManifold
 from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
 
 
+def _rotvec_matrix(rotvec: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a rotation vector (Rodrigues); scipy's Rotation object costs tens of
+    microseconds to build, and the descent builds one per residual evaluation."""
+    angle = float(np.sqrt(rotvec @ rotvec))
+    if angle < 1e-12:
+        return np.eye(3)
+    x, y, z = rotvec / angle
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
+
+
 @dataclass(frozen=True)
 class RealizationConfig:
     """Tunables of realisation.
@@ -191,32 +202,45 @@ class Realizer:
                                              pad_normals[None], self.config.normal_weight)
         return translations[0], Rotation.from_matrix(rotations[0])
 
-    def _pads_at(self, position, rotation: Rotation, actuated):
-        self.hand.set_configuration(actuated[0], actuated[1:])
-        self.hand.set_pose(position, rotation.as_quat())
-        return self.hand.pad_frames(in_hand_frame=False)
+    def _pads_in_hand(self, actuated, cache: dict):
+        """Pad centres and normals in the hand frame for 4 actuated values; the descent's
+        finite differences in the 6 pose variables reuse them, so they are cached."""
+        key = tuple(float(v) for v in actuated)
+        if key not in cache:
+            self.hand.set_configuration(actuated[0], actuated[1:])
+            cache.clear()  # only the last configuration is asked for again
+            cache[key] = self.hand.pad_frames(in_hand_frame=True)
+        return cache[key]
 
     def descend(self, contacts, normals, position, rotation: Rotation, actuated):
         """Numerical-gradient least squares on (palm translation, palm rotation vector,
-        spread, 3 flexions); returns the improved ``(position, rotation, actuated)``."""
+        spread, 3 flexions); returns the improved ``(position, rotation, actuated)``.
+
+        Only the joints go through pybullet (forward kinematics in the hand frame); the palm
+        pose is applied in numpy, which keeps a residual evaluation at tens of microseconds.
+        """
         w = self.config.normal_weight
         lower = np.r_[[-np.inf] * 6, SPREAD_LIMITS[0], [PROXIMAL_LIMITS[0]] * 3]
         upper = np.r_[[np.inf] * 6, SPREAD_LIMITS[1],
                       [PROXIMAL_LIMITS[1] - self.config.closing_reserve] * 3]
         aims = contacts - self.config.squeeze * normals
         start = np.r_[np.zeros(6), np.clip(actuated, lower[6:], upper[6:])]
-
-        def unpack(x):
-            return position + x[:3], Rotation.from_rotvec(x[3:6]) * rotation, x[6:]
+        base = rotation.as_matrix()
+        cache = {}
 
         def residuals(x):
-            pads, pad_normals = self._pads_at(*unpack(x))
-            return np.concatenate([(pads - aims).ravel(), w * (pad_normals + normals).ravel()])
+            pads, pad_normals = self._pads_in_hand(x[6:], cache)
+            turn = _rotvec_matrix(x[3:6]) @ base
+            world_pads = pads @ turn.T + (position + x[:3])
+            world_normals = pad_normals @ turn.T
+            return np.concatenate([(world_pads - aims).ravel(),
+                                   w * (world_normals + normals).ravel()])
 
         solution = least_squares(residuals, start, bounds=(lower, upper), diff_step=1e-4,
                                  max_nfev=self.config.descent_iterations * len(start),
                                  x_scale=np.r_[[0.01] * 3, [0.1] * 3, [0.1] * 4])
-        return unpack(solution.x)
+        x = solution.x
+        return position + x[:3], Rotation.from_rotvec(x[3:6]) * rotation, x[6:]
 
     # -- steps 3 and 4 -------------------------------------------------------------------------
     def _open_colliding_fingers(self, actuated) -> np.ndarray:
