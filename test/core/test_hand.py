@@ -157,4 +157,3 @@ def test_a_partial_view_cloud_becomes_a_collision_surface(hand):
     contacts = hand.close_until_contact(fingers=(0,))
     assert contacts[0] is not None
     assert contacts[0].position[1] == pytest.approx(-0.03, abs=3e-3)
-
