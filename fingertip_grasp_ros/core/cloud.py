@@ -174,6 +174,17 @@ def estimate_normals(cloud: PointCloud, radius: float, max_neighbours: int = 30)
     return cloud.with_normals(normals)
 
 
+def _voxel_keys(points: np.ndarray, voxel: float) -> np.ndarray:
+    """One int64 per point naming its voxel, in the lexicographic order of the voxel indices
+    (sorting 1-D keys is several times faster than np.unique over rows)."""
+    index = np.floor((points - points.min(axis=0)) / voxel).astype(np.int64)
+    span = index.max(axis=0) + 1
+    if float(span[0]) * float(span[1]) * float(span[2]) >= 2.0 ** 62:
+        # too many voxels for one int64 (kilometres at millimetres): rank the rows instead
+        return np.unique(index, axis=0, return_inverse=True)[1].reshape(-1)
+    return (index[:, 0] * span[1] + index[:, 1]) * span[2] + index[:, 2]
+
+
 def voxel_downsample(cloud: PointCloud, voxel: float) -> PointCloud:
     """One point per occupied voxel (and, with normals, per side of the surface): the point
     closest to the voxel's mean.
@@ -191,17 +202,16 @@ def voxel_downsample(cloud: PointCloud, voxel: float) -> PointCloud:
     """
     if not voxel > 0:
         raise ValueError(f'voxel size must be positive, got {voxel}')
-    keys = np.floor((cloud.points - cloud.points.min(axis=0)) / voxel).astype(np.int64)
+    keys = _voxel_keys(cloud.points, voxel)
     if cloud.normals is not None:
-        _, first_in_voxel, voxel_of = np.unique(keys, axis=0, return_index=True,
-                                                return_inverse=True)
+        _, first_in_voxel, voxel_of = np.unique(keys, return_index=True, return_inverse=True)
         reference = cloud.normals[first_in_voxel][voxel_of.reshape(-1)]
         back = np.einsum('ij,ij->i', cloud.normals, reference) < 0
-        keys = np.column_stack([voxel_of.reshape(-1), back])
-    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+        keys = 2 * voxel_of.reshape(-1) + back
+    _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
     inverse = inverse.reshape(-1)
-    means = np.zeros((counts.size, 3))
-    np.add.at(means, inverse, cloud.points)
+    means = np.column_stack([np.bincount(inverse, weights=cloud.points[:, axis],
+                                         minlength=counts.size) for axis in range(3)])
     means /= counts[:, None]
     distance = np.linalg.norm(cloud.points - means[inverse], axis=1)
     order = np.lexsort((distance, inverse))
