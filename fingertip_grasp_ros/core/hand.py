@@ -78,6 +78,17 @@ def coupled_joints(spread: float, flex) -> np.ndarray:
     return np.array([spread, flex[0], distal[0], spread, flex[1], distal[1], flex[2], distal[2]])
 
 
+def opened_flex(flex, opening: float) -> np.ndarray:
+    """Proximal flexions (3,) opened by ``opening`` radians, not below the joint limit."""
+    return np.maximum(np.asarray(flex, dtype=float) - opening, PROXIMAL_LIMITS[0])
+
+
+def preshape_joints(joint_positions, opening: float) -> np.ndarray:
+    """The pre-shape of a grasp: its joints (8,) with every finger opened by ``opening``."""
+    joints = np.asarray(joint_positions, dtype=float)
+    return coupled_joints(joints[0], opened_flex(joints[[1, 4, 6]], opening))
+
+
 @dataclass(frozen=True)
 class Contact:
     """One contact between a hand link and the object, in the world (object) frame.
@@ -274,8 +285,7 @@ class BarrettHand:
         handle, path = tempfile.mkstemp(prefix='fingertip_grasp_', suffix='.obj')
         try:
             with os.fdopen(handle, 'w') as obj:
-                np.savetxt(obj, mesh.vertices, fmt='v %.9g %.9g %.9g')
-                np.savetxt(obj, mesh.triangles + 1, fmt='f %d %d %d')
+                mesh.write_obj(obj)
             shape = pybullet.createCollisionShape(
                 pybullet.GEOM_MESH, fileName=path, flags=pybullet.GEOM_FORCE_CONCAVE_TRIMESH,
                 physicsClientId=self._client)

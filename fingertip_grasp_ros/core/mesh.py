@@ -66,6 +66,11 @@ class TriangleMesh:
         centre = 0.5 * (self.vertices.max(axis=0) + self.vertices.min(axis=0))
         return TriangleMesh(self.vertices - centre, self.triangles)
 
+    def write_obj(self, stream) -> None:
+        """Write the mesh as Wavefront OBJ text (vertices, 1-based triangles) to ``stream``."""
+        np.savetxt(stream, self.vertices, fmt='v %.9g %.9g %.9g')
+        np.savetxt(stream, self.triangles + 1, fmt='f %d %d %d')
+
     def to_open3d(self):
         import open3d as o3d
         return o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(self.vertices),

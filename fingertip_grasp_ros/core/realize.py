@@ -32,7 +32,7 @@ from scipy.spatial.transform import Rotation
 
 from fingertip_grasp_ros.core.clearance import align_pads
 from fingertip_grasp_ros.core.hand import (
-    FINGERTIP_LINKS, PROXIMAL_LIMITS, SPREAD_LIMITS, BarrettHand)
+    FINGERTIP_LINKS, PROXIMAL_LIMITS, SPREAD_LIMITS, BarrettHand, opened_flex)
 from fingertip_grasp_ros.core.quality import l1_quality
 from fingertip_grasp_ros.core.reachability import ReachabilityManifold
 from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
@@ -259,7 +259,7 @@ class Realizer:
         return not self.hand.object_contacts(0.0, self._palm_links)
 
     def _preshape(self, actuated) -> np.ndarray:
-        return np.maximum(actuated[1:] - self.config.preshape_opening, PROXIMAL_LIMITS[0])
+        return opened_flex(actuated[1:], self.config.preshape_opening)
 
     def _clear_starts(self, contacts, normals, samples):
         """The samples whose aligned, pre-shaped hand keeps the palm and knuckles off the
@@ -298,7 +298,7 @@ class Realizer:
                                  f'{self.config.max_residual:g}')
         failures = []
         for start in self._clear_starts(contacts, normals, samples):
-            outcome = self._attempt(contacts, normals, start, residual)
+            outcome = self._attempt(contacts, normals, start)
             if outcome.success:
                 return outcome
             failures.append(outcome)
@@ -316,7 +316,7 @@ class Realizer:
         return Realization(False, reason, self.hand.joint_positions(), position, quat, nowhere,
                            nowhere, 0.0, float('inf'))
 
-    def _attempt(self, contacts, normals, start, residual: float) -> Realization:
+    def _attempt(self, contacts, normals, start) -> Realization:
         """Steps 2-4 from one clear start ``(position, rotation, actuated)``."""
         realised = np.full((3, 3), np.nan)
         outward = np.full((3, 3), np.nan)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fingertip_grasp_ros.core.hand import (
-    FINGERTIP_LINKS, PROXIMAL_LIMITS, BarrettHand, coupled_joints)
+    FINGERTIP_LINKS, BarrettHand, preshape_joints)
 from fingertip_grasp_ros.core.mesh import TriangleMesh, sample_surface
 from fingertip_grasp_ros.core.quality import l1_quality
 from fingertip_grasp_ros.core.realize import SurfaceNormals
@@ -94,12 +94,9 @@ def execute_grasp(obj: TrueObject, joint_positions, position, quat_xyzw, *,
     position, quat_xyzw : array-like, shapes (3,) and (4,)
         The planned palm pose in the object frame.
     """
-    joints = np.asarray(joint_positions, dtype=float)
-    spread, flex = joints[0], np.array([joints[1], joints[4], joints[6]])
     hand = obj.hand
     hand.set_pose(position, quat_xyzw)
-    hand.set_joint_positions(coupled_joints(
-        spread, np.maximum(flex - preshape_opening, PROXIMAL_LIMITS[0])))
+    hand.set_joint_positions(preshape_joints(joint_positions, preshape_opening))
     touches = hand.close_until_contact(step=close_step)
     contacts = np.full((3, 3), np.nan)
     for finger, touch in enumerate(touches):

@@ -28,7 +28,8 @@ import pybullet
 from scipy.spatial import ConvexHull
 
 from fingertip_grasp_ros.core.hand import (
-    FINGERTIP_LINKS, JOINT_NAMES, PROXIMAL_LIMITS, coupled_joints, default_urdf_path)
+    FINGERTIP_LINKS, JOINT_NAMES, PROXIMAL_LIMITS, coupled_joints, default_urdf_path,
+    preshape_joints)
 from fingertip_grasp_ros.core.mesh import TriangleMesh
 
 _TIME_STEP = 1.0 / 240.0
@@ -90,8 +91,7 @@ def convex_decomposition(mesh: TriangleMesh, cache_dir: str | None = None) -> st
     with tempfile.TemporaryDirectory() as work:
         source, target = os.path.join(work, 'in.obj'), os.path.join(work, 'out.obj')
         with open(source, 'w') as obj:
-            np.savetxt(obj, mesh.vertices, fmt='v %.9g %.9g %.9g')
-            np.savetxt(obj, mesh.triangles + 1, fmt='f %d %d %d')
+            mesh.write_obj(obj)
         client = pybullet.connect(pybullet.DIRECT)
         try:
             with _quiet_stdout():
@@ -132,7 +132,6 @@ def held_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *,
     drift_tolerance : float
         Metres the object may move relative to the palm.
     """
-    joints = np.asarray(joint_positions, dtype=float)
     position = np.asarray(position, dtype=float)
     quat = np.asarray(quat_xyzw, dtype=float) / np.linalg.norm(quat_xyzw)
     mass = float(density * ConvexHull(mesh.vertices).volume)
@@ -168,14 +167,13 @@ def held_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *,
         pybullet.changeDynamics(body, -1, lateralFriction=friction, spinningFriction=0.001,
                                 physicsClientId=client)
 
-        spread, flex = joints[0], np.array([joints[1], joints[4], joints[6]])
-        start = coupled_joints(spread, np.maximum(flex - preshape_opening, PROXIMAL_LIMITS[0]))
+        start = preshape_joints(joint_positions, preshape_opening)
         for name, value in zip(JOINT_NAMES, start):
             pybullet.resetJointState(hand, joint_index[name], float(value),
                                      physicsClientId=client)
         # Every finger closes towards its limit; the object stalls it, and the motor presses
         # with at most the joint's effort. The spread holds its planned angle.
-        closed = coupled_joints(spread, np.full(3, PROXIMAL_LIMITS[1]))
+        closed = coupled_joints(start[0], np.full(3, PROXIMAL_LIMITS[1]))
         for name, value in zip(JOINT_NAMES, closed):
             index = joint_index[name]
             force = efforts[name] * (10 if 'spread' in name else 1)
