@@ -9,6 +9,7 @@ planning and publishing. Nothing blocks the executor. The interface is documente
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import threading
 import time
@@ -23,6 +24,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import (
     DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data)
+from rclpy.signals import SignalHandlerOptions
 from rcl_interfaces.msg import SetParametersResult
 from geometry_msgs.msg import PoseArray, PoseStamped
 from sensor_msgs.msg import JointState, PointCloud2
@@ -40,6 +42,8 @@ from fingertip_grasp_ros.ros.pointcloud2 import to_point_cloud
 RESULT_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 _LOG_THROTTLE = 2.0  # seconds between repeated warnings of one kind
+#: Seconds the main loop waits for work before it looks at the stop flag again.
+_SPIN_SLICE = 0.1
 
 
 @dataclass
@@ -297,13 +301,21 @@ def main(args=None) -> int:
     parser = argparse.ArgumentParser(prog='planner_node', description=USAGE,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.parse_args(argv[:ros_start])
-    rclpy.init(args=['planner_node'] + argv)
+    # Our own SIGINT/SIGTERM handling: rclpy's handler now and then failed to wake a
+    # MultiThreadedExecutor blocked in its wait (about 1 SIGTERM in 8 right after a plan left
+    # the node spinning for good), so the executor spins in short slices and the Python
+    # handlers, which run between them, end the loop.
+    rclpy.init(args=['planner_node'] + argv, signal_handler_options=SignalHandlerOptions.NO)
+    stop_requested = threading.Event()
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, lambda *_: stop_requested.set())
     node = executor = None
     try:
         node = PlannerNode()
         executor = MultiThreadedExecutor(num_threads=4)
         executor.add_node(node)
-        executor.spin()
+        while not stop_requested.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=_SPIN_SLICE)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
