@@ -55,6 +55,10 @@ planner_node:
     body_clearance: 0.001
     # hand starts taken through descent, closing and checks per hypothesis; an integer in [1, 100]
     attempts: 1
+    # how far realised contacts may move and the grasp stay force closure; a number in [0, 0.05] m
+    perturbation_radius: 0.003
+    # perturbed contact sets checked (0: no check); an integer in [0, 1000]
+    perturbation_samples: 16
     # samples of the reachability manifold (read-only); an integer in [10, 1e+07] (read-only)
     reachability_samples: 20000
     # restarts of Algorithm 1 before giving up; an integer in [1, 10000]

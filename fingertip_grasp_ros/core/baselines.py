@@ -5,14 +5,14 @@
 * :func:`random_search`: uniform random triples of distinct units.
 
 Both stop when ``budget`` distinct objective evaluations have been made (the objective's
-memo counts), and return the best hypothesis seen, as a
+memo counts), and return the best hypothesis seen (:func:`.search.improves`), as a
 :class:`~fingertip_grasp_ros.core.search.SearchResult`.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from fingertip_grasp_ros.core.search import GraspObjective, SearchResult, _accept
+from fingertip_grasp_ros.core.search import GraspObjective, SearchResult, _accept, improves
 
 
 def _start(objective: GraspObjective, rng) -> tuple:
@@ -49,7 +49,7 @@ def flat_search(objective: GraspObjective, rng: np.random.Generator, budget: int
             if _accept(value.psi, candidate_value.psi, objective.config.temperature, rng):
                 current, value = candidate, candidate_value
         trace.append((0, value.psi, value.quality, value.residual))
-        if current not in exclude and (best is None or value.psi > best[1].psi):
+        if current not in exclude and improves(value, None if best is None else best[1]):
             best = (current, value)
     best = best or (current, value)
     return SearchResult(best[0], best[1], trace, objective.evaluations)
@@ -65,7 +65,7 @@ def random_search(objective: GraspObjective, rng: np.random.Generator, budget: i
         draws += 1
         cells = _start(objective, rng)
         value = objective(0, cells)
-        if cells not in exclude and (best is None or value.psi > best[1].psi):
+        if cells not in exclude and improves(value, None if best is None else best[1]):
             best = (cells, value)
         if best is not None:
             trace.append((0, best[1].psi, best[1].quality, best[1].residual))

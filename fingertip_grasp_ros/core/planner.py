@@ -91,6 +91,8 @@ class PlannerConfig:
     min_quality: float = RealizationConfig.__dataclass_fields__['min_quality']
     body_clearance: float = RealizationConfig.__dataclass_fields__['body_clearance']
     attempts: int = RealizationConfig.__dataclass_fields__['attempts']
+    perturbation_radius: float = RealizationConfig.__dataclass_fields__['perturbation_radius']
+    perturbation_samples: int = RealizationConfig.__dataclass_fields__['perturbation_samples']
     reachability_samples: int = tunable(20000, 10, 10 ** 7)
     max_rounds: int = tunable(20, 1, 10000)
     time_budget: float = tunable(10.0, 0, 3600, low_open=True, unit='s')
@@ -409,6 +411,9 @@ class GraspPlanner:
                 result.round_reasons.append('the search returned a hypothesis already tried')
                 continue
             tried.add(outcome.cells)
+            # A hypothesis that is not force closure is realised all the same (the paper
+            # restarts, Sec. V-A check a): the realised contacts are what is judged, and on
+            # the bunny at r2 nearly every force-closure triple needs the palm in the object.
             start = time.perf_counter()
             targets, normals = objective.contacts(0, outcome.cells)
             realised = realizer.realize(targets, normals, outcome.evaluation.sample)

@@ -17,7 +17,12 @@ reachability sample g:
 4. *Checks.* (a) every finger touches with its distal link; (b) no other link (palm, knuckles,
    proximal links) touches or penetrates the object; (c) the grasp on C+ is force closure,
    Q > 0, with the object's surface normals at C+ (from the cloud, which is more reliable than
-   a mesh's closest-point normal at zero distance). The first failed check is the reason.
+   a mesh's closest-point normal at zero distance); (d) it stays force closure when every
+   contact moves to cloud points within ``perturbation_radius`` (``perturbation_samples``
+   seeded draws, each contact taking a random such point and its normal). (d) refuses
+   contacts on an edge, a ridge or a thin part, where a millimetre decides the normal: on the
+   noise-free evaluation scans half of the planned bunny grasps and a third of the milk box's
+   failed on the true object for that reason. The first failed check is the reason.
    A hypothesis whose reachability residual exceeds ``max_residual`` is refused before any of
    this. Steps 2-4 run from up to ``attempts`` clear starts (nearest samples first).
 """
@@ -85,6 +90,11 @@ class RealizationConfig:
         Clear starts (of the ``candidate_samples``) taken through descent, closing and the
         checks before the hypothesis is given up; the first failure is the reason.
         Range [1, 100].
+    perturbation_radius : float
+        Check (d): how far (m) each realised contact may move on the cloud and the grasp must
+        stay force closure. Range [0, 0.05] m.
+    perturbation_samples : int
+        Check (d): perturbed grasps drawn (0 turns the check off). Range [0, 1000].
     """
 
     normal_weight: float = tunable(0.02, 0, 1, unit='m')
@@ -98,6 +108,8 @@ class RealizationConfig:
     min_quality: float = tunable(1e-3, 0, 1)
     body_clearance: float = tunable(1e-3, 0, 0.05, unit='m')
     attempts: int = tunable(1, 1, 100)
+    perturbation_radius: float = tunable(0.003, 0, 0.05, unit='m')
+    perturbation_samples: int = tunable(16, 0, 1000)
 
     def __post_init__(self):
         validate_tunables(self)
@@ -160,6 +172,45 @@ class SurfaceNormals:
     def within(self, position, radius: float) -> list:
         """Indices of the surface points within ``radius`` metres of ``position`` (3,)."""
         return self._tree.query_ball_point(position, radius)
+
+    def perturbed_contacts(self, contacts, radius: float, samples: int,
+                           rng: np.random.Generator):
+        """Random nearby contact sets: each contact moved to a surface point within
+        ``radius`` of it (the nearest point when none is).
+
+        Parameters
+        ----------
+        contacts : array-like, shape (k, 3)
+
+        Returns
+        -------
+        points, normals : ndarray, shape (samples, k, 3)
+            Positions and outward normals of the perturbed contacts.
+        """
+        contacts = np.atleast_2d(np.asarray(contacts, dtype=float))
+        _, nearest = self._tree.query(contacts)
+        choices = []
+        for contact, closest in zip(contacts, nearest):
+            found = np.asarray(self._tree.query_ball_point(contact, radius), dtype=int)
+            found = found if len(found) else np.array([closest])
+            choices.append(found[rng.integers(len(found), size=samples)])
+        index = np.stack(choices, axis=1)
+        return self.points[index], self.normals[index]
+
+
+def fragile_share(surface: SurfaceNormals, contacts, centre, friction: float,
+                  torque_scale: float, cone_edges: int, radius: float, samples: int) -> float:
+    """Check (d): the share of ``samples`` perturbed contact sets
+    (:meth:`SurfaceNormals.perturbed_contacts`, within ``radius`` m) that are not force
+    closure; 0 when ``samples`` is 0. The draws are seeded, so a grasp always gets the same
+    verdict. Other parameters as for :func:`~fingertip_grasp_ros.core.quality.l1_quality`."""
+    if samples == 0:
+        return 0.0
+    points, normals = surface.perturbed_contacts(contacts, radius, samples,
+                                                 np.random.default_rng(0))
+    failed = sum(not l1_quality(p, -n, centre, friction, torque_scale, cone_edges) > 0
+                 for p, n in zip(points, normals))
+    return failed / samples
 
 
 class Realizer:
@@ -355,5 +406,12 @@ class Realizer:
         if not quality > self.config.min_quality:
             return result(f'realised contacts are not force closure (Q = {quality:.3g})',
                           quality)
+        config = self.config
+        fragile = fragile_share(self.surface_normals, realised, self.centre, self.friction,
+                                self.torque_scale, self.cone_edges, config.perturbation_radius,
+                                config.perturbation_samples)
+        if fragile:
+            return result(f'realised contacts are fragile: {fragile:.0%} of the grasps with '
+                          f'contacts moved by up to {self.config.perturbation_radius * 1000:g}'
+                          ' mm are not force closure', quality)
         return result('', quality)
-

@@ -168,6 +168,16 @@ class SearchResult:
     evaluations: int = 0
 
 
+def improves(candidate: Evaluation, best: Evaluation | None) -> bool:
+    """Whether ``candidate`` should replace the ``best`` hypothesis kept so far: a force-closure
+    hypothesis (Q > 0) beats any that is not, then the higher Psi wins. A high Psi can come
+    from a small R with Q <= 0, and such a hypothesis is discarded unrealised (paper Sec. V-A,
+    check a)."""
+    if best is None:
+        return True
+    return (candidate.quality > 0, candidate.psi) > (best.quality > 0, best.psi)
+
+
 def _accept(current: float, candidate: float, temperature: float, rng) -> bool:
     exponent = np.clip((current - candidate) / temperature, -700, 700)
     return 1.0 / (1.0 + np.exp(exponent)) >= rng.random()
@@ -177,7 +187,8 @@ def multilevel_search(objective: GraspObjective, rng: np.random.Generator | None
                       exclude=frozenset()) -> SearchResult:
     """Run Algorithm 1 once over ``objective.hierarchy``.
 
-    The result is the best level-0 hypothesis the run visited that is not in ``exclude``
+    The result is the best level-0 hypothesis (see :func:`improves`) the run visited that is
+    not in ``exclude``
     (cells tuples: the planner passes those already realised and failed, so a restart that
     climbs back to one of them still returns something new); the last one visited when every
     visited hypothesis is excluded.
@@ -214,7 +225,7 @@ def multilevel_search(objective: GraspObjective, rng: np.random.Generator | None
                         current, value = candidate, candidate_value
             trace.append((level, value.psi, value.quality, value.residual))
             if (level == 0 and current not in exclude
-                    and (best is None or value.psi > best[1].psi)):
+                    and improves(value, None if best is None else best[1])):
                 best = (current, value)
         if level == 0 and best is None:
             best = (current, value)

@@ -47,6 +47,8 @@ _DESCRIPTIONS = {
     'min_quality': 'Q the realised contacts must exceed',
     'body_clearance': 'distance palm, knuckles and proximal links must keep from the object',
     'attempts': 'hand starts taken through descent, closing and checks per hypothesis',
+    'perturbation_radius': 'how far realised contacts may move and the grasp stay force closure',
+    'perturbation_samples': 'perturbed contact sets checked (0: no check)',
     'reachability_samples': 'samples of the reachability manifold (read-only)',
     'max_rounds': 'restarts of Algorithm 1 before giving up',
     'time_budget': 'seconds of restarts before giving up',

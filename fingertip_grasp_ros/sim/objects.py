@@ -2,6 +2,13 @@
 
 Every object comes back as a :class:`TriangleMesh` in metres, in its own frame: z up, the
 bounding-box centre at the origin.
+
+pybullet_data's bunny and mug are coarse polyhedra (902 and 864 triangles, facets 14 and 10 mm
+across), stand-ins for smooth objects: the paper's bunny is the 35 000-vertex Stanford scan.
+With an 11.5 mm pad, a facet edge then decides whether a grasp is force closure (half of the
+bunny grasps failed on the true mesh by a millimetre), so those two are smoothed with Loop
+subdivision (open3d) before scaling; the limit surface stays within a few millimetres of the
+original.
 """
 from __future__ import annotations
 
@@ -36,6 +43,10 @@ class ObjectSpec:
         Applied after the URDF transform, to put the object's up along z.
     height : float, optional
         Scale uniformly so the z extent is this many metres (when the file's units are not).
+    box_size : tuple of float, optional
+        Make a box of these x, y, z sizes (m) instead of reading a file.
+    smoothing : int
+        Rounds of Loop subdivision (each splits a triangle into four), before scaling.
     """
 
     description: str
@@ -44,13 +55,15 @@ class ObjectSpec:
     rotation: tuple = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
     height: float | None = None
     box_size: tuple | None = None
+    smoothing: int = 0
 
 
 BUILTIN_OBJECTS = {
-    'bunny': ObjectSpec('Stanford bunny, 15 cm tall (bunny.obj)', mesh_file='bunny.obj',
-                        rotation=_Y_UP_TO_Z_UP, height=0.15),
-    'mug': ObjectSpec('mug with handle, 10 cm tall (objects/mug.urdf): the paper\'s Cup',
-                      urdf_file='objects/mug.urdf'),
+    'bunny': ObjectSpec('Stanford bunny, 15 cm tall (bunny.obj, smoothed)',
+                        mesh_file='bunny.obj', rotation=_Y_UP_TO_Z_UP, height=0.15,
+                        smoothing=2),
+    'mug': ObjectSpec('mug with handle, 10 cm tall (objects/mug.urdf, smoothed): the '
+                      'paper\'s Cup', urdf_file='objects/mug.urdf', smoothing=2),
     'duck': ObjectSpec('rubber duck, 8 cm long (duck_vhacd.urdf visual mesh)',
                        urdf_file='duck_vhacd.urdf'),
     'teddy': ObjectSpec('teddy bear, 9 cm (teddy_vhacd.urdf convex pieces)',
@@ -102,6 +115,17 @@ def mesh_from_urdf(urdf_path: str) -> TriangleMesh:
     return mesh.transformed(_rpy_matrix(rpy), xyz, scale)
 
 
+def loop_subdivided(mesh: TriangleMesh, rounds: int) -> TriangleMesh:
+    """``mesh`` smoothed by ``rounds`` of Loop subdivision (4**rounds times the triangles);
+    coincident vertices are merged first, so the surface is one connected piece."""
+    o3d_mesh = mesh.to_open3d()
+    o3d_mesh.merge_close_vertices(1e-9)
+    o3d_mesh.remove_degenerate_triangles()
+    smooth = o3d_mesh.subdivide_loop(number_of_iterations=rounds)
+    return TriangleMesh(np.asarray(smooth.vertices, dtype=float),
+                        np.asarray(smooth.triangles, dtype=np.int32))
+
+
 def load_object(name: str) -> TriangleMesh:
     """A built-in object's mesh, z up, centred, in metres.
 
@@ -133,6 +157,8 @@ def load_object(name: str) -> TriangleMesh:
     else:
         mesh = load_mesh(os.path.join(data, spec.mesh_file))
     mesh = mesh.transformed(spec.rotation)
+    if spec.smoothing:
+        mesh = loop_subdivided(mesh, spec.smoothing)
     if spec.height is not None:
         mesh = mesh.transformed(scale=spec.height / mesh.extent[2])
     return mesh.centred()

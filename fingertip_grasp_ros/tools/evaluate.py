@@ -225,6 +225,9 @@ def summarise(records, objects, radii, methods) -> list[dict]:
                     'stable_pct': 100 * np.mean([r['stable'] for r in group]),
                     'held_pct': 100 * np.mean([r.get('held', False) for r in group]),
                     'planned_pct': 100 * len(passed) / len(group),
+                    # the paper's reading of Stable %: of the grasps that were executed
+                    'executed_stable_pct': (100 * np.mean([r['stable'] for r in passed])
+                                            if passed else None),
                     'rounds': float(np.mean([r['rounds'] for r in passed])) if passed else None,
                     'time_per_round': float(np.mean([r['time_per_round'] for r in group])),
                     'time_to_grasp': float(np.median([r['time'] for r in passed]))
@@ -239,7 +242,8 @@ def summarise(records, objects, radii, methods) -> list[dict]:
 
 COLUMNS = [('object', 'Object'), ('radius', 'r'), ('method', 'method'), ('units', '#units'),
            ('stable_pct', 'Stable %'), ('rounds', 'Rounds'), ('time_per_round', 'Time/Round'),
-           ('held_pct', 'Held %'), ('runs', 'runs'), ('planned_pct', 'planned %'), ('time_to_grasp', 'time to grasp'),
+           ('held_pct', 'Held %'), ('runs', 'runs'), ('planned_pct', 'planned %'),
+           ('executed_stable_pct', 'stable % of planned'), ('time_to_grasp', 'time to grasp'),
            ('evaluations_to_grasp', 'evaluations to grasp'), ('tolerance_1r', 'tolerance 1 r'),
            ('tolerance_2r', 'tolerance 2 r')]
 
@@ -247,7 +251,7 @@ COLUMNS = [('object', 'Object'), ('radius', 'r'), ('method', 'method'), ('units'
 def _cell(key, value) -> str:
     if value is None:
         return '–'
-    if key in ('stable_pct', 'held_pct', 'planned_pct'):
+    if key in ('stable_pct', 'held_pct', 'planned_pct', 'executed_stable_pct'):
         return f'{value:.0f}'
     if key in ('time_per_round', 'time_to_grasp'):
         return f'{value:.2f} s'

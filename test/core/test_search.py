@@ -59,3 +59,13 @@ def test_tiny_spaces_are_refused_with_a_reason(milk_box):
     space = FingertipSpace(np.eye(3)[:2] * 0.05, np.eye(3)[:2], 0.0115, 2, np.zeros(3), 0.05, 'o')
     with pytest.raises(ValueError, match='at least 3 fingertip units'):
         multilevel_search(GraspObjective(build_hierarchy(space), manifold))
+
+
+def test_a_force_closure_hypothesis_beats_a_better_psi_that_is_not():
+    from fingertip_grasp_ros.core.search import Evaluation, improves
+    closure = Evaluation(psi=-0.3, quality=0.01, residual=0.8, sample=0)
+    open_grasp = Evaluation(psi=-0.1, quality=-0.05, residual=0.1, sample=1)
+    assert improves(closure, None) and improves(closure, open_grasp)
+    assert not improves(open_grasp, closure)
+    better = Evaluation(psi=-0.2, quality=0.02, residual=0.5, sample=2)
+    assert improves(better, closure) and not improves(closure, better)

@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
@@ -34,3 +36,30 @@ def test_unknown_objects_are_named_in_the_error():
         load_object('spoonx')
     with pytest.raises(ValueError, match='1000'):
         load_object('random_1000')
+
+
+def _facet_angles_deg(mesh):
+    """Angles between the normals of triangles sharing an edge (winding ignored: pybullet's
+    bunny mixes both)."""
+    _, normals = mesh.triangle_areas_and_normals()
+    edges = np.sort(mesh.triangles[:, [[0, 1], [1, 2], [2, 0]]].reshape(-1, 2), axis=1)
+    owner = np.repeat(np.arange(len(mesh.triangles)), 3)
+    _, edge_id = np.unique(edges, axis=0, return_inverse=True)
+    order = np.argsort(edge_id.ravel(), kind='stable')
+    ids, owners = edge_id.ravel()[order], owner[order]
+    pairs = ids[1:] == ids[:-1]
+    a, b = owners[:-1][pairs], owners[1:][pairs]
+    cosine = np.abs(np.sum(normals[a] * normals[b], axis=1))
+    return np.degrees(np.arccos(np.clip(cosine, 0, 1)))
+
+
+@pytest.mark.parametrize('name', ['bunny', 'mug'])
+def test_bunny_and_mug_are_smoothed_so_a_pad_does_not_sit_across_a_crease(name, monkeypatch):
+    smooth = load_object(name)
+    monkeypatch.setitem(BUILTIN_OBJECTS, name,
+                        dataclasses.replace(BUILTIN_OBJECTS[name], smoothing=0))
+    raw = load_object(name)
+    assert len(smooth.triangles) == 16 * len(raw.triangles)  # two rounds of Loop subdivision
+    assert np.percentile(_facet_angles_deg(smooth), 90) < 0.5 * np.percentile(
+        _facet_angles_deg(raw), 90)
+    assert_allclose(smooth.extent, raw.extent, rtol=0.06)  # the shape stays the shape
