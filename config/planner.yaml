@@ -59,6 +59,8 @@ planner_node:
     perturbation_radius: 0.003
     # perturbed contact sets checked (0: no check); an integer in [0, 1000]
     perturbation_samples: 16
+    # closings re-aimed by the realised contact error after a failed one; an integer in [0, 20]
+    corrections: 2
     # samples of the reachability manifold (read-only); an integer in [10, 1e+07] (read-only)
     reachability_samples: 20000
     # restarts of Algorithm 1 before giving up; an integer in [1, 10000]

@@ -93,6 +93,7 @@ class PlannerConfig:
     attempts: int = RealizationConfig.__dataclass_fields__['attempts']
     perturbation_radius: float = RealizationConfig.__dataclass_fields__['perturbation_radius']
     perturbation_samples: int = RealizationConfig.__dataclass_fields__['perturbation_samples']
+    corrections: int = RealizationConfig.__dataclass_fields__['corrections']
     reachability_samples: int = tunable(20000, 10, 10 ** 7)
     max_rounds: int = tunable(20, 1, 10000)
     time_budget: float = tunable(10.0, 0, 3600, low_open=True, unit='s')

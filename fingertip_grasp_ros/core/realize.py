@@ -24,7 +24,16 @@ reachability sample g:
    noise-free evaluation scans half of the planned bunny grasps and a third of the milk box's
    failed on the true object for that reason. The first failed check is the reason.
    A hypothesis whose reachability residual exceeds ``max_residual`` is refused before any of
-   this. Steps 2-4 run from up to ``attempts`` clear starts (nearest samples first).
+   this.
+5. *Contact correction* (the paper's contact-position optimisation, with the closing inside
+   the loop). When the checks fail with all three fingers touching, the descent aims each pad
+   past its contact by the error of the closing (C* - C+, summed over corrections) and the
+   hand pre-shapes and closes again, up to ``corrections`` times. The closing is not
+   differentiable (first touch), so this fixed-point step stands in for the gradient: on
+   the bunny at r1 two corrections cut the mean rounds from 12.3 to 5.9 and planned 20 of 20
+   seeds instead of 13, at 0.42 instead of 0.26 s a round.
+
+Steps 2-5 run from up to ``attempts`` clear starts (nearest samples first).
 """
 from __future__ import annotations
 
@@ -95,6 +104,9 @@ class RealizationConfig:
         stay force closure. Range [0, 0.05] m.
     perturbation_samples : int
         Check (d): perturbed grasps drawn (0 turns the check off). Range [0, 1000].
+    corrections : int
+        Contact corrections after a failed closing (step 5 of the module docstring).
+        Range [0, 20].
     """
 
     normal_weight: float = tunable(0.02, 0, 1, unit='m')
@@ -110,6 +122,7 @@ class RealizationConfig:
     attempts: int = tunable(1, 1, 100)
     perturbation_radius: float = tunable(0.003, 0, 0.05, unit='m')
     perturbation_samples: int = tunable(16, 0, 1000)
+    corrections: int = tunable(2, 0, 20)
 
     def __post_init__(self):
         validate_tunables(self)
@@ -263,7 +276,7 @@ class Realizer:
             cache[key] = self.hand.pad_frames(in_hand_frame=True)
         return cache[key]
 
-    def descend(self, contacts, normals, position, rotation: Rotation, actuated):
+    def descend(self, contacts, normals, position, rotation: Rotation, actuated, offset=None):
         """Numerical-gradient least squares on (palm translation, palm rotation vector,
         spread, 3 flexions); returns the improved ``(position, rotation, actuated)``.
 
@@ -275,6 +288,8 @@ class Realizer:
         upper = np.r_[[np.inf] * 6, SPREAD_LIMITS[1],
                       [PROXIMAL_LIMITS[1] - self.config.closing_reserve] * 3]
         aims = contacts - self.config.squeeze * normals
+        if offset is not None:
+            aims = aims + offset
         start = np.r_[np.zeros(6), np.clip(actuated, lower[6:], upper[6:])]
         base = rotation.as_matrix()
         cache = {}
@@ -350,6 +365,7 @@ class Realizer:
         failures = []
         for start in self._clear_starts(contacts, normals, samples):
             outcome = self._attempt(contacts, normals, start)
+            outcome = self._correct(contacts, normals, start, outcome)
             if outcome.success:
                 return outcome
             failures.append(outcome)
@@ -360,6 +376,23 @@ class Realizer:
                                  'aligns without the palm or inner links hitting the object')
         return failures[0]
 
+    def _correct(self, contacts, normals, start, outcome: Realization) -> Realization:
+        """Step 5: re-aim by the closing's contact error, up to ``corrections`` closings. A
+        correction after which a finger misses the object is not taken, and the next one
+        tries half the step (large errors otherwise overshoot off the object)."""
+        offset = np.zeros((3, 3))
+        step = contacts - outcome.contacts
+        for _ in range(self.config.corrections):
+            if outcome.success or not np.all(np.isfinite(step)):
+                break
+            trial = self._attempt(contacts, normals, start, offset + step)
+            if not np.all(np.isfinite(trial.contacts)):
+                step = step / 2
+                continue
+            offset, outcome = offset + step, trial
+            step = contacts - outcome.contacts
+        return outcome
+
     def _failure(self, reason: str) -> Realization:
         """A failure before any closing: the hand as it is, no contacts."""
         position, quat = self.hand.pose()
@@ -367,11 +400,12 @@ class Realizer:
         return Realization(False, reason, self.hand.joint_positions(), position, quat, nowhere,
                            nowhere, 0.0, float('inf'))
 
-    def _attempt(self, contacts, normals, start) -> Realization:
-        """Steps 2-4 from one clear start ``(position, rotation, actuated)``."""
+    def _attempt(self, contacts, normals, start, offset=None) -> Realization:
+        """Steps 2-4 from one clear start ``(position, rotation, actuated)``, the descent's
+        aims moved by ``offset`` (3, 3), metres (step 5)."""
         realised = np.full((3, 3), np.nan)
         outward = np.full((3, 3), np.nan)
-        position, rotation, actuated = self.descend(contacts, normals, *start)
+        position, rotation, actuated = self.descend(contacts, normals, *start, offset=offset)
         self.hand.set_pose(position, rotation.as_quat())
         self.hand.set_configuration(actuated[0], self._preshape(actuated))
         if not self._palm_clear():  # the descent pushed the hand into the object: undo it

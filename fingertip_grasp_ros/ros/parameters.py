@@ -49,6 +49,7 @@ _DESCRIPTIONS = {
     'attempts': 'hand starts taken through descent, closing and checks per hypothesis',
     'perturbation_radius': 'how far realised contacts may move and the grasp stay force closure',
     'perturbation_samples': 'perturbed contact sets checked (0: no check)',
+    'corrections': 'closings re-aimed by the realised contact error after a failed one',
     'reachability_samples': 'samples of the reachability manifold (read-only)',
     'max_rounds': 'restarts of Algorithm 1 before giving up',
     'time_budget': 'seconds of restarts before giving up',
