@@ -3,7 +3,10 @@ import functools
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from fingertip_grasp_ros.core.realize import SurfaceNormals, _rotvec_matrix, fragile_share
+from numpy.testing import assert_allclose
+
+from fingertip_grasp_ros.core.realize import (
+    Realization, RealizationConfig, Realizer, SurfaceNormals, _rotvec_matrix, fragile_share)
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.scanner import scan_object
 
@@ -52,3 +55,44 @@ def test_fragile_share_refuses_a_box_grasp_with_a_contact_on_an_edge():
     assert share(faces) == 0.0
     assert share(on_edge) > 0.2
     assert share(on_edge, samples=0) == 0.0  # the check turned off
+
+
+def _realization(contacts, success=False):
+    contacts = np.asarray(contacts, dtype=float)
+    return Realization(success, '' if success else 'not force closure', np.zeros(8),
+                       np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]), contacts, contacts, 0.0,
+                       float('inf'))
+
+
+def test_contact_correction_re_aims_by_the_error_and_halves_a_step_that_misses():
+    """Step 5 against a stand-in closing whose contacts land 2 cm off in x unless the aim is
+    moved to compensate, and whose finger 3 misses when it is moved more than 3 cm."""
+    targets = np.array([[0.0, 0.0, 0.0], [0.0, 0.05, 0.0], [0.1, 0.0, 0.0]])
+    aimed = []
+
+    def closing(contacts, normals, start, offset=None):
+        offset = np.zeros((3, 3)) if offset is None else offset
+        aimed.append(offset.copy())
+        landed = contacts + offset + [0.02, 0.0, 0.0]
+        if np.linalg.norm(offset[2]) > 0.03:
+            landed[2] = np.nan
+        return _realization(landed, success=np.allclose(landed, contacts, atol=1e-3))
+
+    realizer = object.__new__(Realizer)  # no hand or manifold: only step 5's bookkeeping
+    realizer.config = RealizationConfig(corrections=2)
+    realizer._attempt = closing
+    first = closing(targets, None, None)
+    outcome = realizer._correct(targets, None, None, first)
+    assert outcome.success
+    assert_allclose(aimed[-1], np.tile([-0.02, 0.0, 0.0], (3, 1)))
+
+    # An error of 4 cm: the full step makes finger 3 miss, half of it is taken instead.
+    aimed.clear()
+    targets_far = targets.copy()
+    first = _realization(targets_far + [0.04, 0.0, 0.0])
+    outcome = realizer._correct(targets_far, None, None, first)
+    assert_allclose(aimed[0][2], [-0.04, 0.0, 0.0])   # tried, finger 3 missed
+    assert_allclose(aimed[1][2], [-0.02, 0.0, 0.0])   # half the step
+    assert np.all(np.isfinite(outcome.contacts))       # the missing closing is not returned
+    realizer.config = RealizationConfig(corrections=0)
+    assert realizer._correct(targets, None, None, first) is first
