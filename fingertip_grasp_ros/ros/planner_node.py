@@ -53,7 +53,7 @@ class CloudInput:
     cloud: PointCloud
     header: object
     sequence: int
-    received: float  # time.monotonic() at arrival
+    received: float  # time.monotonic() when it was stored
 
 
 @dataclass
@@ -144,7 +144,14 @@ class PlannerNode(Node):
         return ''
 
     def _on_cloud(self, message: PointCloud2) -> None:
-        self.counters['received'] += 1
+        try:
+            self._take_cloud(message)
+        finally:
+            # Counted once the cloud is stored or rejected, so a client that sees the count
+            # rise can ask for a plan on it (counting on arrival raced the conversion).
+            self.counters['received'] += 1
+
+    def _take_cloud(self, message: PointCloud2) -> None:
         try:
             problem = self._stamp_problem(message.header)
             if problem:
@@ -158,7 +165,8 @@ class PlannerNode(Node):
             self._reject(f'unexpected {type(error).__name__}: {error}')
             return
         with self._condition:
-            item = CloudInput(cloud, message.header, self.counters['received'], time.monotonic())
+            item = CloudInput(cloud, message.header, self.counters['received'] + 1,
+                              time.monotonic())
             self._latest = item
             if self._settings['auto_plan']:
                 if self._auto_pending is not None:

@@ -135,8 +135,10 @@ def test_clouds_faster_than_planning_latest_wins(ros_context, spin, client_node,
     for _ in range(20):
         publisher.publish(message)
         time.sleep(0.02)
-    assert wait_for(lambda: node.counters['received'] >= 15)
+    # Sensor-data QoS keeps the last 5: a busy machine may deliver fewer than 20.
+    assert wait_for(lambda: node.counters['received'] >= 10)
     assert wait_for(lambda: node.counters['planned'] >= 1, 60.0)
-    assert node.counters['dropped'] >= 5  # replaced while one plan ran: no backlog
+    # Replaced while one plan ran: no backlog, most clouds were never planned.
+    assert node.counters['dropped'] >= node.counters['received'] // 2
     assert wait_for(lambda: node._auto_pending is None and not node._busy, 60.0)
     assert node.counters['planned'] + node.counters['dropped'] == node.counters['received']
