@@ -440,10 +440,10 @@ class Realizer:
         if not quality > self.config.min_quality:
             return result(f'realised contacts are not force closure (Q = {quality:.3g})',
                           quality)
-        config = self.config
         fragile = fragile_share(self.surface_normals, realised, self.centre, self.friction,
-                                self.torque_scale, self.cone_edges, config.perturbation_radius,
-                                config.perturbation_samples)
+                                self.torque_scale, self.cone_edges,
+                                self.config.perturbation_radius,
+                                self.config.perturbation_samples)
         if fragile:
             return result(f'realised contacts are fragile: {fragile:.0%} of the grasps with '
                           f'contacts moved by up to {self.config.perturbation_radius * 1000:g}'

@@ -171,8 +171,8 @@ class SearchResult:
 def improves(candidate: Evaluation, best: Evaluation | None) -> bool:
     """Whether ``candidate`` should replace the ``best`` hypothesis kept so far: a force-closure
     hypothesis (Q > 0) beats any that is not, then the higher Psi wins. A high Psi can come
-    from a small R with Q <= 0, and such a hypothesis is discarded unrealised (paper Sec. V-A,
-    check a)."""
+    from a small R with Q <= 0; such a hypothesis is still returned when the run visited no
+    force-closure one (the planner realises it all the same, see ``GraspPlanner.plan``)."""
     if best is None:
         return True
     return (candidate.quality > 0, candidate.psi) > (best.quality > 0, best.psi)
@@ -188,10 +188,9 @@ def multilevel_search(objective: GraspObjective, rng: np.random.Generator | None
     """Run Algorithm 1 once over ``objective.hierarchy``.
 
     The result is the best level-0 hypothesis (see :func:`improves`) the run visited that is
-    not in ``exclude``
-    (cells tuples: the planner passes those already realised and failed, so a restart that
-    climbs back to one of them still returns something new); the last one visited when every
-    visited hypothesis is excluded.
+    not in ``exclude`` (cells tuples: the planner passes those already realised and failed, so
+    a restart that climbs back to one of them still returns something new); the last one
+    visited when every visited hypothesis is excluded.
 
     Raises
     ------

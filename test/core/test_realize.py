@@ -1,9 +1,8 @@
 import functools
 
 import numpy as np
-from scipy.spatial.transform import Rotation
-
 from numpy.testing import assert_allclose
+from scipy.spatial.transform import Rotation
 
 from fingertip_grasp_ros.core.realize import (
     Realization, RealizationConfig, Realizer, SurfaceNormals, _rotvec_matrix, fragile_share)
