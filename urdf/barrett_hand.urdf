@@ -6,8 +6,11 @@
      the object when the finger closes; flexion turns about -y (positive closes).
      The distal joint origin holds the fixed 42 deg (0.733 rad) rest bend, so the distal joint
      value is the bend beyond it; the hand couples it to proximal / 3 (breakaway aside).
-     fN_pad_link: the centre of the distal link's inner surface; its +z is the pad normal
-     pointing into the grasp. -->
+     fN_pad_link: the fingertip, on the distal link's inner surface 3 mm short of its tip; its
+     +z is the pad normal pointing into the grasp. The rest bend turns the tip inwards, so a
+     closing finger meets a convex object there (realised contacts: median 54 of 55 mm along
+     the link); with the pad at the link's middle the realisation aimed 26 mm short of where
+     fingers touch, and the bunny at r2 needed 4.4 rounds a grasp instead of 1.2. -->
 <robot name="barrett_bh8_282">
   <link name="palm_link">
     <inertial><mass value="0.506"/><inertia ixx="5.0600000000000003e-05" ixy="0" ixz="0" iyy="5.0600000000000003e-05" iyz="0" izz="5.0600000000000003e-05"/></inertial>
@@ -64,7 +67,7 @@
   <joint name="f1_pad_joint" type="fixed">
     <parent link="f1_distal_link"/>
     <child link="f1_pad_link"/>
-    <origin xyz="0.028 0 0.007" rpy="0 0 0"/>
+    <origin xyz="0.052 0 0.007" rpy="0 0 0"/>
   </joint>
   <link name="f2_knuckle_link">
     <inertial><mass value="0.141"/><inertia ixx="1.4099999999999999e-05" ixy="0" ixz="0" iyy="1.4099999999999999e-05" iyz="0" izz="1.4099999999999999e-05"/></inertial>
@@ -110,7 +113,7 @@
   <joint name="f2_pad_joint" type="fixed">
     <parent link="f2_distal_link"/>
     <child link="f2_pad_link"/>
-    <origin xyz="0.028 0 0.007" rpy="0 0 0"/>
+    <origin xyz="0.052 0 0.007" rpy="0 0 0"/>
   </joint>
   <link name="f3_proximal_link">
     <inertial><mass value="0.062"/><inertia ixx="6.2e-06" ixy="0" ixz="0" iyy="6.2e-06" iyz="0" izz="6.2e-06"/></inertial>
@@ -142,6 +145,6 @@
   <joint name="f3_pad_joint" type="fixed">
     <parent link="f3_distal_link"/>
     <child link="f3_pad_link"/>
-    <origin xyz="0.028 0 0.007" rpy="0 0 0"/>
+    <origin xyz="0.052 0 0.007" rpy="0 0 0"/>
   </joint>
 </robot>

@@ -1,7 +1,8 @@
 """Fingertip units (the paper's Eq. 2): places on the cloud where a fingertip pad can rest.
 
-The Barrett fingertip is modelled as a flat disc of radius ``r`` at the centre of the distal
-link's inner surface. A candidate point (the cloud subsampled at ``r / 2``) becomes a fingertip
+The Barrett fingertip is modelled as a flat disc of radius ``r``, the size of the distal link's
+inner surface (the hand's pad frame, which realisation puts on a unit, sits near the tip, where
+closing fingers touch: see ``urdf/barrett_hand.urdf``). A candidate point (the cloud subsampled at ``r / 2``) becomes a fingertip
 unit when its neighbourhood N_r (the cloud points within ``r``, on the side the pad touches)
 passes three tests. The paper only asks for ``Var(N_r) < delta``; our statistic is:
 

@@ -11,7 +11,7 @@ REST_BEND = 0.733  # the distal joint's fixed rest bend in the URDF
 
 def pad_by_hand(finger, spread, flex, distal):
     """Pad centre and normal from the published figures (shared/BARRETT.md), by hand:
-    knuckle 50 mm, flex axis at z 75.4 mm, proximal 70 mm, pad 28 mm along the distal link and
+    knuckle 50 mm, flex axis at z 75.4 mm, proximal 70 mm, pad 52 mm along the distal link and
     7 mm out of its inner face."""
     z = np.array([0.0, 0.0, 1.0])
     if finger == 0:
@@ -26,7 +26,7 @@ def pad_by_hand(finger, spread, flex, distal):
     phi = flex + REST_BEND + distal
     along = np.cos(phi) * u + np.sin(phi) * z
     inward = -np.sin(phi) * u + np.cos(phi) * z
-    return joint + 0.028 * along + 0.007 * inward, inward
+    return joint + 0.052 * along + 0.007 * inward, inward
 
 
 @pytest.fixture
@@ -51,9 +51,9 @@ def test_pad_frames_match_the_published_kinematics(hand, spread, flex):
 
 
 def test_zero_configuration_by_the_numbers(hand):
-    """Fingers open flat: finger 1's pad is 136 mm out along -y, 99 mm up."""
+    """Fingers open flat: finger 1's pad is 154 mm out along -y, 115 mm up."""
     positions, _ = hand.pad_frames()
-    assert_allclose(positions[0], [-0.025, -0.1361, 0.0993], atol=2e-4)
+    assert_allclose(positions[0], [-0.025, -0.1540, 0.1154], atol=2e-4)
 
 
 def test_distal_follows_the_coupling_up_to_its_limit():
