@@ -121,17 +121,11 @@ def contact_tolerance(obj: TrueObject, contacts, radius: float, samples: int,
     """Share of perturbed grasps that stay force closure (paper Fig. 9).
 
     Each of the three contacts is moved to a random surface point within ``radius`` of it
-    (true surface, with its normal); returns the fraction of ``samples`` such triples with
-    Q > 0.
+    (true surface, with its normal: :meth:`SurfaceNormals.perturbed_contacts`, the draws the
+    planner's check (d) makes on the cloud); returns the fraction of ``samples`` such triples
+    with Q > 0.
     """
-    contacts = np.asarray(contacts, dtype=float)
-    surface = obj.surface
-    neighbours = [surface.within(c, radius) for c in contacts]
-    if any(len(n) == 0 for n in neighbours):
-        return 0.0
-    stable = 0
-    for _ in range(samples):
-        index = [n[rng.integers(len(n))] for n in neighbours]
-        stable += l1_quality(surface.points[index], -surface.normals[index], obj.centroid,
-                             friction, obj.torque_scale, cone_edges) > 0
+    points, normals = obj.surface.perturbed_contacts(contacts, radius, samples, rng)
+    stable = sum(l1_quality(p, -n, obj.centroid, friction, obj.torque_scale, cone_edges) > 0
+                 for p, n in zip(points, normals))
     return stable / samples
