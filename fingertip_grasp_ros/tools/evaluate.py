@@ -28,6 +28,8 @@ import numpy as np
 
 METHODS = ('hfts', 'flat', 'random')
 TOLERANCE_SAMPLES = 100
+#: PlanResult.times entries that prepare a cloud (zero when the planner's cache held it).
+PREPARATION_STAGES = ('fingertip_space', 'hierarchy', 'surface')
 
 
 @dataclass(frozen=True)
@@ -99,7 +101,10 @@ def run_task(task: Task) -> dict:
               'rounds': result.rounds, 'time': time.perf_counter() - started,
               'evaluations': result.evaluations, 'budget': task.budget,
               'reason': result.reason, 'stable': False, 'held': False}
-    record['time_per_round'] = record['time'] / max(result.rounds, 1)
+    # Preparing a cloud (fingertip space, hierarchy, collision surface) happens once per
+    # cloud, not per round: it is its own column, and Time/Round is the rounds' time.
+    record['prepare_time'] = sum(result.times.get(stage, 0.0) for stage in PREPARATION_STAGES)
+    record['time_per_round'] = (record['time'] - record['prepare_time']) / max(result.rounds, 1)
     if result.success:
         grasp = result.grasp
         execution = execute_grasp(truth, grasp.joint_positions, grasp.position, grasp.quat_xyzw,
@@ -210,6 +215,11 @@ def _mean_std(values) -> str:
     return f'{100 * np.mean(values):.0f} ± {100 * np.std(values):.0f} %'
 
 
+def _mean_positive(values) -> float | None:
+    values = [v for v in values if v]
+    return float(np.mean(values)) if values else None
+
+
 def summarise(records, objects, radii, methods) -> list[dict]:
     rows = []
     for o in objects:
@@ -230,6 +240,8 @@ def summarise(records, objects, radii, methods) -> list[dict]:
                                             if passed else None),
                     'rounds': float(np.mean([r['rounds'] for r in passed])) if passed else None,
                     'time_per_round': float(np.mean([r['time_per_round'] for r in group])),
+                    # per prepared cloud: noise-free scans are prepared once per worker
+                    'prepare_time': _mean_positive([r.get('prepare_time') for r in group]),
                     'time_to_grasp': float(np.median([r['time'] for r in passed]))
                     if passed else None,
                     'evaluations_to_grasp': float(np.median([r['evaluations'] for r in passed]))
@@ -242,7 +254,7 @@ def summarise(records, objects, radii, methods) -> list[dict]:
 
 COLUMNS = [('object', 'Object'), ('radius', 'r'), ('method', 'method'), ('units', '#units'),
            ('stable_pct', 'Stable %'), ('rounds', 'Rounds'), ('time_per_round', 'Time/Round'),
-           ('held_pct', 'Held %'), ('runs', 'runs'), ('planned_pct', 'planned %'),
+           ('held_pct', 'Held %'), ('prepare_time', 'prepare'), ('runs', 'runs'), ('planned_pct', 'planned %'),
            ('executed_stable_pct', 'stable % of planned'), ('time_to_grasp', 'time to grasp'),
            ('evaluations_to_grasp', 'evaluations to grasp'), ('tolerance_1r', 'tolerance 1 r'),
            ('tolerance_2r', 'tolerance 2 r')]
@@ -253,7 +265,7 @@ def _cell(key, value) -> str:
         return '–'
     if key in ('stable_pct', 'held_pct', 'planned_pct', 'executed_stable_pct'):
         return f'{value:.0f}'
-    if key in ('time_per_round', 'time_to_grasp'):
+    if key in ('time_per_round', 'time_to_grasp', 'prepare_time'):
         return f'{value:.2f} s'
     if key == 'rounds':
         return f'{value:.2f}'

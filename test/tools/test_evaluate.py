@@ -16,7 +16,8 @@ def test_evaluate_writes_tables_and_resumes(tmp_path, capsys, manifold):
             '--out', str(out), '--max-rounds', '10', '--plot']
     assert main(args) == 0
     printed = capsys.readouterr().out
-    assert '| Object | r | method | #units | Stable % | Rounds | Time/Round | Held % |' in printed
+    assert ('| Object | r | method | #units | Stable % | Rounds | Time/Round | Held % | prepare |'
+            in printed)
     records = [json.loads(line) for line in (out / 'runs.jsonl').read_text().splitlines()]
     assert len(records) == 6
     assert {r['method'] for r in records} == {'hfts', 'flat', 'random'}
@@ -25,6 +26,9 @@ def test_evaluate_writes_tables_and_resumes(tmp_path, capsys, manifold):
     assert len(budget) == 1 and budget.pop() > 0  # the baselines got Algorithm 1's budget
     for record in records:
         assert record['units'] > 3 and record['rounds'] >= 1
+        # Time/Round leaves out preparing the cloud, which the cache spares later runs
+        assert 0 < record['time_per_round'] * record['rounds'] <= record['time']
+        assert 0 <= record['prepare_time'] < record['time']
         if record['stable']:
             assert record['planned'] and record['true_quality'] > 0
         if record['planned']:  # the physics verdict, with its reason when not held
@@ -32,6 +36,7 @@ def test_evaluate_writes_tables_and_resumes(tmp_path, capsys, manifold):
         else:
             assert not record['held']
     assert any(r['planned'] for r in hfts)
+    assert any(r['prepare_time'] > 0 for r in hfts) and any(r['prepare_time'] == 0 for r in hfts)
     assert all(0 <= r['tolerance_1r'] <= 1 for r in hfts if r['planned'])
     csv_lines = (out / 'results.csv').read_text().splitlines()
     assert csv_lines[0].startswith('object,radius,method,units,stable_pct') and len(csv_lines) == 4
