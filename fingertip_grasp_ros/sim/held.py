@@ -4,9 +4,10 @@ The planned grasp is replayed with dynamics: the object is a free rigid body (an
 convex decomposition of the true mesh, pybullet's V-HACD, cached per mesh), resting on a
 support while the hand, fixed at the planned pose with the planned pre-shape, closes its
 fingers towards their joint limits under position control capped at the URDF joint efforts
-(the Barrett's force limits), so they stall on the object and press with at most that torque. Then the support goes, gravity comes on, the hand
-lifts the object by ``lift`` metres, and shakes it along x, y and z in turn (sinusoids with a
-peak acceleration of ``shake_g`` g). The hand itself stays put: for a hand that only
+(the Barrett's force limits), so they stall on the object and press with at most that
+torque. Then the support goes, gravity comes on, the hand lifts the object by ``lift``
+metres, and shakes it along x, y and z in turn (sinusoids with a peak acceleration of
+``shake_g`` g). The hand itself stays put: for a hand that only
 translates, its acceleration a is the same to the object as gravity g - a, which is what the
 test applies (and it spares the solver a driven floating base). The object is *held* when
 it has moved less than ``drift_tolerance`` metres relative to the palm at the end and still
@@ -37,7 +38,6 @@ _GRAVITY = 9.81
 #: Bullet's default 50 solver iterations let contacts overpower the light distal links' motors
 #: (a distal joint was pushed 0.7 rad past its limit at a fifth of its effort); 300 holds them.
 _SOLVER_ITERATIONS = 300
-
 
 
 @dataclass(frozen=True)
