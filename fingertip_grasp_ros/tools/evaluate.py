@@ -5,10 +5,11 @@ one view, optional noise; the same cloud for every method of that run), plan, th
 the planned grasp on the ground-truth mesh (:mod:`~fingertip_grasp_ros.sim.execute`) and judge
 it there: *Stable* as in the paper (force closure of the contacts the closing fingers find),
 and *Held* from physics (:mod:`~fingertip_grasp_ros.sim.held`: close with the Barrett's force
-limits, lift, shake). Methods: ``hfts`` (Algorithm 1 over the hierarchy), ``flat`` (hill climbing over
-level 0 only) and ``random`` (uniform triples); the baselines get, per round, the median
-number of objective evaluations Algorithm 1 made per round on that object and radius in this
-evaluation, so the comparison is on one budget and one machine.
+limits, lift, shake). Methods: ``hfts`` (Algorithm 1 over the hierarchy), ``flat`` (hill
+climbing over level 0 only) and ``random`` (uniform triples); the baselines get, per round,
+the median number of objective evaluations Algorithm 1 made per round on that object and
+radius in this evaluation, so the comparison is on one budget and one machine. Time/Round is
+the rounds' time; preparing a cloud (fingertip space, hierarchy, surface) is reported apart.
 
 Every run is a JSON line in ``runs.jsonl`` as soon as it finishes; a rerun with the same
 ``--out`` skips the runs already there. The table (Markdown and CSV) is rebuilt from all
@@ -225,7 +226,8 @@ def summarise(records, objects, radii, methods) -> list[dict]:
     for o in objects:
         for rn in radii:
             for m in methods:
-                group = [r for r in records if (r['object'], r['radius'], r['method']) == (o, rn, m)]
+                group = [r for r in records
+                         if (r['object'], r['radius'], r['method']) == (o, rn, m)]
                 if not group:
                     continue
                 passed = [r for r in group if r['planned']]
@@ -254,7 +256,8 @@ def summarise(records, objects, radii, methods) -> list[dict]:
 
 COLUMNS = [('object', 'Object'), ('radius', 'r'), ('method', 'method'), ('units', '#units'),
            ('stable_pct', 'Stable %'), ('rounds', 'Rounds'), ('time_per_round', 'Time/Round'),
-           ('held_pct', 'Held %'), ('prepare_time', 'prepare'), ('runs', 'runs'), ('planned_pct', 'planned %'),
+           ('held_pct', 'Held %'), ('prepare_time', 'prepare'), ('runs', 'runs'),
+           ('planned_pct', 'planned %'),
            ('executed_stable_pct', 'stable % of planned'), ('time_to_grasp', 'time to grasp'),
            ('evaluations_to_grasp', 'evaluations to grasp'), ('tolerance_1r', 'tolerance 1 r'),
            ('tolerance_2r', 'tolerance 2 r')]
