@@ -4,7 +4,8 @@ The Barrett fingertip is modelled as a flat disc of radius ``r``, the size of th
 inner surface (the hand's pad frame, which realisation puts on a unit, sits near the tip, where
 closing fingers touch: see ``urdf/barrett_hand.urdf``). A candidate point (the cloud
 subsampled at ``r / 2``) becomes a fingertip unit when its neighbourhood N_r (the cloud points
-within ``r``, on the side the pad touches) passes three tests. The paper only asks for ``Var(N_r) < delta``; our statistic is:
+within ``r``, on the side the pad touches) passes three tests. The paper only asks for
+``Var(N_r) < delta``; our statistic is:
 
 * **normal spread**: the mean angle between the neighbours' normals and their mean normal is
   below ``max_normal_deviation_deg`` (a pad cannot rest across a sharp edge or a thin rod);

@@ -24,8 +24,10 @@ NODE = Path(sys.executable).with_name('planner_node')
 
 
 def start_node(*ros_arguments):
+    def ros_value(value):  # ROS parameter syntax writes booleans in lower case
+        return str(value).lower() if isinstance(value, bool) else value
     parameters = [item for p in PARTIAL_VIEW_PARAMETERS
-                  for item in ('-p', f'{p.name}:={str(p.value).lower() if isinstance(p.value, bool) else p.value}')]
+                  for item in ('-p', f'{p.name}:={ros_value(p.value)}')]
     return subprocess.Popen([str(NODE), '--ros-args', *parameters, *ros_arguments],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             env=dict(os.environ))
