@@ -30,8 +30,9 @@ reachability sample g:
    past its contact by the error of the closing (C* - C+, summed over corrections) and the
    hand pre-shapes and closes again, up to ``corrections`` times. The closing is not
    differentiable (first touch), so this fixed-point step stands in for the gradient: on
-   the bunny at r1 two corrections cut the mean rounds from 12.3 to 5.9 and planned 20 of 20
-   seeds instead of 13, at 0.42 instead of 0.26 s a round.
+   the bunny at r1 (with the pad frame then at the distal link's middle) two corrections cut
+   the mean rounds from 12.3 to 5.9 and planned 20 of 20 seeds instead of 13, at 0.42
+   instead of 0.26 s a round.
 
 Steps 2-5 run from up to ``attempts`` clear starts (nearest samples first).
 """
