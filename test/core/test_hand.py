@@ -95,6 +95,20 @@ def test_closing_on_a_narrow_box_touches_both_faces(hand):
     assert_allclose([c.normal[1] for c in contacts], [-1, -1, 1], atol=1e-6)
 
 
+@pytest.mark.parametrize('width, height', [(0.04, 0.16), (0.06, 0.14), (0.08, 0.13)])
+def test_fingers_touch_a_narrow_box_at_their_pad_frames(hand, width, height):
+    """The pad frame is the fingertip, where closing fingers meet an object between them:
+    realisation aims it at the contacts, so it must be where the touch happens (it was the
+    distal link's middle, 2-3 cm short of the touch)."""
+    hand.load_object(make_box((0.1, width, 0.1)).transformed(translation=(0, 0, height)))
+    hand.set_configuration(0.0, [0.0, 0.0, 0.0])
+    contacts = hand.close_until_contact()
+    positions, _ = hand.pad_frames()
+    assert all(c is not None for c in contacts)
+    for contact, pad in zip(contacts, positions):
+        assert np.linalg.norm(contact.position - pad) < 0.01
+
+
 def test_breakaway_keeps_the_distal_closing(hand):
     """A bar across finger 3's proximal link stops it; the distal closes on past 1/3."""
     hand.load_object(make_box((0.06, 0.01, 0.01)).transformed(translation=(0, 0.09, 0.105)))
