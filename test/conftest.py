@@ -10,7 +10,7 @@ def rng():
 
 @pytest.fixture(scope='session')
 def manifold():
-    """The default reachability manifold (from the user cache; about 10 s to build on a clean
+    """The default reachability manifold (from the user cache; about 20 s to build on a clean
     machine), shared by the planner tests."""
     from fingertip_grasp_ros.core.reachability import load_or_build_manifold
     return load_or_build_manifold()
