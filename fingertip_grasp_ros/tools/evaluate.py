@@ -248,6 +248,11 @@ def summarise(records, objects, radii, methods) -> list[dict]:
                     if passed else None,
                     'evaluations_to_grasp': float(np.median([r['evaluations'] for r in passed]))
                     if passed else None,
+                    # over every run, a run without a grasp counting as never reaching one: the
+                    # successful runs alone favour a method that fails often (its successes are
+                    # the easy runs)
+                    'evaluations_all_runs': float(np.median(
+                        [r['evaluations'] if r['planned'] else np.inf for r in group])),
                     'tolerance_1r': _mean_std([r.get('tolerance_1r') for r in passed]),
                     'tolerance_2r': _mean_std([r.get('tolerance_2r') for r in passed]),
                 })
@@ -259,7 +264,8 @@ COLUMNS = [('object', 'Object'), ('radius', 'r'), ('method', 'method'), ('units'
            ('held_pct', 'Held %'), ('prepare_time', 'prepare'), ('runs', 'runs'),
            ('planned_pct', 'planned %'),
            ('executed_stable_pct', 'stable % of planned'), ('time_to_grasp', 'time to grasp'),
-           ('evaluations_to_grasp', 'evaluations to grasp'), ('tolerance_1r', 'tolerance 1 r'),
+           ('evaluations_to_grasp', 'evaluations to grasp'),
+           ('evaluations_all_runs', 'evaluations, all runs'), ('tolerance_1r', 'tolerance 1 r'),
            ('tolerance_2r', 'tolerance 2 r')]
 
 
@@ -272,7 +278,9 @@ def _cell(key, value) -> str:
         return f'{value:.2f} s'
     if key == 'rounds':
         return f'{value:.2f}'
-    if key == 'evaluations_to_grasp':
+    if key == 'evaluations_all_runs' and not np.isfinite(value):
+        return 'not reached'
+    if key in ('evaluations_to_grasp', 'evaluations_all_runs'):
         return f'{value:.0f}'
     return str(value)
 

@@ -8,6 +8,7 @@ from fingertip_grasp_ros.core.hand import BarrettHand
 from fingertip_grasp_ros.sim.execute import TrueObject, contact_tolerance, execute_grasp
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.tools.cli import main
+from fingertip_grasp_ros.tools.evaluate import markdown_table, summarise
 
 
 def test_evaluate_writes_tables_and_resumes(tmp_path, capsys, manifold):
@@ -60,3 +61,20 @@ def test_execution_judges_on_the_true_mesh():
         assert contact_tolerance(truth, contacts, 0.01, 50, rng) > 0.5
         same_face = np.array([[0.035, 0.0, 0.0], [0.035, 0.01, 0.02], [0.035, -0.01, -0.02]])
         assert contact_tolerance(truth, same_face, 0.005, 20, rng) == 0.0
+
+
+def test_evaluations_over_all_runs_count_a_failure_as_not_reached():
+    """The hierarchy-vs-baseline comparison: a method that fails often must not look cheap
+    because its few successes were easy runs."""
+    def run(method, planned, evaluations):
+        return {'object': 'bunny', 'radius': 'r1', 'method': method, 'planned': planned,
+                'evaluations': evaluations, 'units': 10, 'stable': planned, 'rounds': 1,
+                'time': 1.0, 'time_per_round': 1.0}
+    records = [run('hfts', True, 500), run('hfts', True, 700), run('hfts', False, 4000),
+               run('flat', True, 100), run('flat', False, 4000), run('flat', False, 4000)]
+    hfts, flat = summarise(records, ['bunny'], ['r1'], ['hfts', 'flat'])
+    assert flat['evaluations_to_grasp'] < hfts['evaluations_to_grasp']  # successes only
+    assert hfts['evaluations_all_runs'] == 700
+    assert flat['evaluations_all_runs'] == float('inf')
+    table = markdown_table([hfts, flat])
+    assert '| 700 |' in table and '| not reached |' in table
