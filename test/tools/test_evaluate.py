@@ -3,6 +3,7 @@ resume), not the figures."""
 import json
 
 import numpy as np
+import pytest
 
 from fingertip_grasp_ros.core.hand import BarrettHand
 from fingertip_grasp_ros.sim.execute import TrueObject, contact_tolerance, execute_grasp
@@ -28,8 +29,9 @@ def test_evaluate_writes_tables_and_resumes(tmp_path, capsys, manifold):
     for record in records:
         assert record['units'] > 3 and record['rounds'] >= 1
         # Time/Round leaves out preparing the cloud, which the cache spares later runs
-        assert 0 < record['time_per_round'] * record['rounds'] <= record['time']
         assert 0 <= record['prepare_time'] < record['time']
+        assert record['time_per_round'] * record['rounds'] == pytest.approx(
+            record['time'] - record['prepare_time'])
         if record['stable']:
             assert record['planned'] and record['true_quality'] > 0
         if record['planned']:  # the physics verdict, with its reason when not held
