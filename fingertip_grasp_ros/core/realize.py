@@ -183,10 +183,6 @@ class SurfaceNormals:
         _, index = self._tree.query(np.atleast_2d(positions))
         return self.normals[index]
 
-    def within(self, position, radius: float) -> list:
-        """Indices of the surface points within ``radius`` metres of ``position`` (3,)."""
-        return self._tree.query_ball_point(position, radius)
-
     def perturbed_contacts(self, contacts, radius: float, samples: int,
                            rng: np.random.Generator):
         """Random nearby contact sets: each contact moved to a surface point within
@@ -212,19 +208,28 @@ class SurfaceNormals:
         return self.points[index], self.normals[index]
 
 
+def perturbed_force_closure(surface: SurfaceNormals, contacts, centre, friction: float,
+                            torque_scale: float, cone_edges: int, radius: float, samples: int,
+                            rng: np.random.Generator) -> int:
+    """How many of ``samples`` perturbed contact sets
+    (:meth:`SurfaceNormals.perturbed_contacts`, within ``radius`` m) are force closure,
+    Q > 0. Check (d) and the evaluation's tolerance (paper Fig. 9) both count this. Other
+    parameters as for :func:`~fingertip_grasp_ros.core.quality.l1_quality`."""
+    points, normals = surface.perturbed_contacts(contacts, radius, samples, rng)
+    return sum(l1_quality(p, -n, centre, friction, torque_scale, cone_edges) > 0
+               for p, n in zip(points, normals))
+
+
 def fragile_share(surface: SurfaceNormals, contacts, centre, friction: float,
                   torque_scale: float, cone_edges: int, radius: float, samples: int) -> float:
-    """Check (d): the share of ``samples`` perturbed contact sets
-    (:meth:`SurfaceNormals.perturbed_contacts`, within ``radius`` m) that are not force
-    closure; 0 when ``samples`` is 0. The draws are seeded, so a grasp always gets the same
-    verdict. Other parameters as for :func:`~fingertip_grasp_ros.core.quality.l1_quality`."""
+    """Check (d): the share of ``samples`` perturbed contact sets that are not force closure
+    (:func:`perturbed_force_closure`); 0 when ``samples`` is 0. The draws are seeded, so a
+    grasp always gets the same verdict."""
     if samples == 0:
         return 0.0
-    points, normals = surface.perturbed_contacts(contacts, radius, samples,
-                                                 np.random.default_rng(0))
-    failed = sum(not l1_quality(p, -n, centre, friction, torque_scale, cone_edges) > 0
-                 for p, n in zip(points, normals))
-    return failed / samples
+    closed = perturbed_force_closure(surface, contacts, centre, friction, torque_scale,
+                                     cone_edges, radius, samples, np.random.default_rng(0))
+    return (samples - closed) / samples
 
 
 class Realizer:

@@ -22,7 +22,7 @@ from fingertip_grasp_ros.core.hand import (
     FINGERTIP_LINKS, BarrettHand, preshape_joints)
 from fingertip_grasp_ros.core.mesh import TriangleMesh, sample_surface
 from fingertip_grasp_ros.core.quality import l1_quality
-from fingertip_grasp_ros.core.realize import SurfaceNormals
+from fingertip_grasp_ros.core.realize import SurfaceNormals, perturbed_force_closure
 
 
 @dataclass(frozen=True)
@@ -121,11 +121,9 @@ def contact_tolerance(obj: TrueObject, contacts, radius: float, samples: int,
     """Share of perturbed grasps that stay force closure (paper Fig. 9).
 
     Each of the three contacts is moved to a random surface point within ``radius`` of it
-    (true surface, with its normal: :meth:`SurfaceNormals.perturbed_contacts`, the draws the
-    planner's check (d) makes on the cloud); returns the fraction of ``samples`` such triples
-    with Q > 0.
+    (true surface, with its normal); returns the fraction of ``samples`` such triples with
+    Q > 0, counted by :func:`~fingertip_grasp_ros.core.realize.perturbed_force_closure` as
+    the planner's check (d) counts it on the cloud.
     """
-    points, normals = obj.surface.perturbed_contacts(contacts, radius, samples, rng)
-    stable = sum(l1_quality(p, -n, obj.centroid, friction, obj.torque_scale, cone_edges) > 0
-                 for p, n in zip(points, normals))
-    return stable / samples
+    return perturbed_force_closure(obj.surface, contacts, obj.centroid, friction,
+                                   obj.torque_scale, cone_edges, radius, samples, rng) / samples
