@@ -173,6 +173,10 @@ class Grasp:
         }
 
 
+#: The :attr:`PlanResult.times` entries of :meth:`GraspPlanner.prepare`, once per cloud.
+PREPARATION_STAGES = ('fingertip_space', 'hierarchy', 'surface')
+
+
 @dataclass
 class PlanResult:
     """What :meth:`GraspPlanner.plan` returns.
@@ -189,8 +193,8 @@ class PlanResult:
     unit_count : int
         Fingertip units of the cloud.
     times : dict of str to float
-        Seconds per stage: ``fingertip_space``, ``hierarchy``, ``surface`` (0 when cached),
-        ``search``, ``realization``, ``total``.
+        Seconds per stage: the :data:`PREPARATION_STAGES` (0 when cached), ``search``,
+        ``realization``, ``total``.
     evaluations : int
         Objective evaluations over all rounds.
     trace : list of (level, psi, quality, residual)
@@ -215,6 +219,12 @@ class PlanResult:
     def grasp(self) -> Grasp | None:
         """The best grasp, or None."""
         return self.grasps[0] if self.grasps else None
+
+    @property
+    def preparation_time(self) -> float:
+        """Seconds spent preparing the cloud (the ``times`` of :data:`PREPARATION_STAGES`);
+        0 when the planner's cache held it."""
+        return sum(self.times.get(stage, 0.0) for stage in PREPARATION_STAGES)
 
     def to_dict(self) -> dict:
         return {

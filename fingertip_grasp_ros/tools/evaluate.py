@@ -29,8 +29,6 @@ import numpy as np
 
 METHODS = ('hfts', 'flat', 'random')
 TOLERANCE_SAMPLES = 100
-#: PlanResult.times entries that prepare a cloud (zero when the planner's cache held it).
-PREPARATION_STAGES = ('fingertip_space', 'hierarchy', 'surface')
 
 
 @dataclass(frozen=True)
@@ -104,7 +102,7 @@ def run_task(task: Task) -> dict:
               'reason': result.reason, 'stable': False, 'held': False}
     # Preparing a cloud (fingertip space, hierarchy, collision surface) happens once per
     # cloud, not per round: it is its own column, and Time/Round is the rounds' time.
-    record['prepare_time'] = sum(result.times.get(stage, 0.0) for stage in PREPARATION_STAGES)
+    record['prepare_time'] = result.preparation_time
     record['time_per_round'] = (record['time'] - record['prepare_time']) / max(result.rounds, 1)
     if result.success:
         grasp = result.grasp

@@ -7,7 +7,7 @@ from numpy.testing import assert_allclose
 
 from fingertip_grasp_ros.core.cloud import PointCloud
 from fingertip_grasp_ros.core.hand import FINGERTIP_LINKS, JOINT_NAMES, BarrettHand
-from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+from fingertip_grasp_ros.core.planner import PREPARATION_STAGES, GraspPlanner, PlannerConfig
 from fingertip_grasp_ros.core.quality import l1_quality
 from fingertip_grasp_ros.core.search import SearchConfig
 
@@ -53,6 +53,8 @@ def test_plans_a_checked_grasp_on_the_milk_box(milk_box_result, milk_box_cloud, 
 def test_same_seed_same_grasp_and_cached_preparation(planner, milk_box_cloud, milk_box_result):
     again = planner.plan(milk_box_cloud, rng=np.random.default_rng(3))
     assert again.times['fingertip_space'] == 0 and again.times['surface'] == 0  # cached
+    assert again.preparation_time == 0 < milk_box_result.preparation_time
+    assert set(planner.prepare(milk_box_cloud)[0].times) == set(PREPARATION_STAGES)
     assert_allclose(again.grasp.joint_positions, milk_box_result.grasp.joint_positions)
     assert_allclose(again.grasp.position, milk_box_result.grasp.position)
 
