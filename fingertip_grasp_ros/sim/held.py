@@ -7,11 +7,11 @@ fingers towards their joint limits under position control capped at the URDF joi
 (the Barrett's force limits), so they stall on the object and press with at most that
 torque. Then the support goes, gravity comes on, the hand lifts the object by ``lift``
 metres, and shakes it along x, y and z in turn (sinusoids with a peak acceleration of
-``shake_g`` g). The hand itself stays put: for a hand that only
-translates, its acceleration a is the same to the object as gravity g - a, which is what the
-test applies (and it spares the solver a driven floating base). The object is *held* when
-it has moved less than ``drift_tolerance`` metres relative to the palm at the end and still
-touches the hand.
+``shake_g`` g). The hand itself stays put: for a hand that only translates, its
+acceleration a is the same to the object as gravity g - a, which is what the test applies
+(and it spares the solver a driven floating base). The object is *held* when it has moved
+less than ``drift_tolerance`` metres relative to the palm at the end and still touches the
+hand.
 
 The mass comes from the convex hull's volume at ``density`` (a stand-in: the meshes carry no
 mass). The friction between hand and object is the planner's mu.
