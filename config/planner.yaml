@@ -45,6 +45,10 @@ planner_node:
     max_residual: 1.0
     # how far inside the surface the descent aims the pads; a number in [0, 0.05] m
     squeeze: 0.005
+    # the squeeze at most this share of the thickness behind the contact; a number in [0, 1]
+    squeeze_share: 0.25
+    # radius of the line along which that thickness is measured; a number in (0, 0.05] m
+    thickness_width: 0.002
     # flexion kept free below the joint limit in the descent; a number in [0, 1] rad
     closing_reserve: 0.3
     # reachability samples tried when aligning the hand; an integer in [1, 1000]
@@ -61,7 +65,11 @@ planner_node:
     perturbation_samples: 16
     # closings re-aimed by the realised contact error after a failed one; an integer in [0, 20]
     corrections: 2
-    # samples of the reachability manifold (read-only); an integer in [10, 1e+07] (read-only)
+    # check (e): nearest a distal link may come to an edge (0: off); a number in [0, 0.05] m
+    edge_margin: 0.002
+    # check (e): normal angle from the contact's that makes an edge; a number in [0, 180] deg
+    edge_angle_deg: 75.0
+    # samples of the reachability manifold; an integer in [10, 1e+07] (read-only)
     reachability_samples: 20000
     # restarts of Algorithm 1 before giving up; an integer in [1, 10000]
     max_rounds: 20

@@ -86,6 +86,8 @@ class PlannerConfig:
     close_step: float = RealizationConfig.__dataclass_fields__['close_step']
     max_residual: float = RealizationConfig.__dataclass_fields__['max_residual']
     squeeze: float = RealizationConfig.__dataclass_fields__['squeeze']
+    squeeze_share: float = RealizationConfig.__dataclass_fields__['squeeze_share']
+    thickness_width: float = RealizationConfig.__dataclass_fields__['thickness_width']
     closing_reserve: float = RealizationConfig.__dataclass_fields__['closing_reserve']
     candidate_samples: int = RealizationConfig.__dataclass_fields__['candidate_samples']
     min_quality: float = RealizationConfig.__dataclass_fields__['min_quality']
@@ -94,6 +96,8 @@ class PlannerConfig:
     perturbation_radius: float = RealizationConfig.__dataclass_fields__['perturbation_radius']
     perturbation_samples: int = RealizationConfig.__dataclass_fields__['perturbation_samples']
     corrections: int = RealizationConfig.__dataclass_fields__['corrections']
+    edge_margin: float = RealizationConfig.__dataclass_fields__['edge_margin']
+    edge_angle_deg: float = RealizationConfig.__dataclass_fields__['edge_angle_deg']
     reachability_samples: int = tunable(20000, 10, 10 ** 7)
     max_rounds: int = tunable(20, 1, 10000)
     time_budget: float = tunable(10.0, 0, 3600, low_open=True, unit='s')
@@ -457,4 +461,3 @@ class GraspPlanner:
                              f'({time.perf_counter() - started:.1f} s); last: {last}')
         result.times['total'] = time.perf_counter() - started
         return result
-

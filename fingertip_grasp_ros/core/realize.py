@@ -22,7 +22,12 @@ reachability sample g:
    seeded draws, each contact taking a random such point and its normal). (d) refuses
    contacts on an edge, a ridge or a thin part, where a millimetre decides the normal: on the
    noise-free evaluation scans half of the planned bunny grasps and a third of the milk box's
-   failed on the true object for that reason. The first failed check is the reason.
+   failed on the true object for that reason. Before (c): (e) no distal link comes within
+   ``edge_margin`` of surface facing more than ``edge_angle_deg`` away from its contact's
+   normal. The surface pivoted over the cloud rounds a box's edges off by a few millimetres, so
+   a finger that clears an edge there touches it on the true box: every one of the milk box's
+   7 unstable grasps in 200 evaluation runs had a finger within 2 mm of an edge (90 degrees),
+   against 1 in 12 of its stable ones. The first failed check is the reason.
    A hypothesis whose reachability residual exceeds ``max_residual`` is refused before any of
    this.
 5. *Contact correction* (the paper's contact-position optimisation, with the closing inside
@@ -84,6 +89,13 @@ class RealizationConfig:
     squeeze : float
         The descent aims the pad centres this far inside the surface, so that closing meets
         the surface before the joints reach the aimed configuration. Range [0, 0.05] m.
+    squeeze_share : float
+        ... but no deeper than this share of the object's thickness behind the contact: 5 mm
+        into the spatula's 8 mm blade put the thumb's aim past the fingers', and the thumb
+        closed on their side. Range [0, 1].
+    thickness_width : float
+        Radius (m) of the line inwards from a contact along which the thickness is measured
+        (about the cloud's spacing). Range (0, 0.05] m.
     closing_reserve : float
         Flexion kept free below the joint limit in the descent, so the fingers can still close.
         Range [0, 1] rad.
@@ -108,6 +120,13 @@ class RealizationConfig:
     corrections : int
         Contact corrections after a failed closing (step 5 of the module docstring).
         Range [0, 20].
+    edge_margin : float
+        Check (e): how near (m) a distal link may come to surface facing away from its contact
+        (0 turns the check off). Range [0, 0.05] m.
+    edge_angle_deg : float
+        Check (e): the angle between that surface's normal and the contact's beyond which it is
+        an edge; a box's is 90, and at 60 the bunny's sharper curves counted too (10 % more
+        rounds). Range [0, 180] deg.
     """
 
     normal_weight: float = tunable(0.02, 0, 1, unit='m')
@@ -116,6 +135,8 @@ class RealizationConfig:
     close_step: float = tunable(0.05, 0, 0.5, low_open=True, unit='rad')
     max_residual: float = tunable(1.0, 0, 100, low_open=True)
     squeeze: float = tunable(0.005, 0, 0.05, unit='m')
+    squeeze_share: float = tunable(0.25, 0, 1)
+    thickness_width: float = tunable(0.002, 0, 0.05, low_open=True, unit='m')
     closing_reserve: float = tunable(0.3, 0, 1, unit='rad')
     candidate_samples: int = tunable(16, 1, 1000)
     min_quality: float = tunable(1e-3, 0, 1)
@@ -124,6 +145,8 @@ class RealizationConfig:
     perturbation_radius: float = tunable(0.003, 0, 0.05, unit='m')
     perturbation_samples: int = tunable(16, 0, 1000)
     corrections: int = tunable(2, 0, 20)
+    edge_margin: float = tunable(0.002, 0, 0.05, unit='m')
+    edge_angle_deg: float = tunable(75.0, 0, 180, unit='deg')
 
     def __post_init__(self):
         validate_tunables(self)
@@ -182,6 +205,30 @@ class SurfaceNormals:
     def __call__(self, positions: np.ndarray) -> np.ndarray:
         _, index = self._tree.query(np.atleast_2d(positions))
         return self.normals[index]
+
+    def thickness(self, contacts, normals, width: float) -> np.ndarray:
+        """How thick the object is behind each contact: the distance inwards (along minus the
+        outward normal) to the nearest surface point facing the other way within ``width``
+        of that line; inf when there is none (an open, partial view).
+
+        Parameters
+        ----------
+        contacts, normals : array-like, shape (k, 3)
+            Points on the surface and their outward unit normals.
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            Metres.
+        """
+        result = []
+        for contact, normal in zip(np.atleast_2d(contacts), np.atleast_2d(normals)):
+            offset = self.points - contact
+            depth = offset @ -normal
+            across = np.linalg.norm(offset + np.outer(depth, normal), axis=1)
+            behind = (depth > width) & (across < width) & (self.normals @ normal < 0)
+            result.append(float(depth[behind].min()) if np.any(behind) else np.inf)
+        return np.array(result)
 
     def perturbed_contacts(self, contacts, radius: float, samples: int,
                            rng: np.random.Generator):
@@ -264,6 +311,7 @@ class Realizer:
         self._body_links = [name for name in hand.link_names
                             if name not in FINGERTIP_LINKS and not name.endswith('_pad_link')]
         self._palm_links = [name for name in self._body_links if 'proximal' not in name]
+        self._depths = (None, None)  # see _squeeze_depths
 
     # -- steps 1 and 2 -------------------------------------------------------------------------
     def align(self, contacts, normals, pad_positions, pad_normals):
@@ -293,7 +341,7 @@ class Realizer:
         lower = np.r_[[-np.inf] * 6, SPREAD_LIMITS[0], [PROXIMAL_LIMITS[0]] * 3]
         upper = np.r_[[np.inf] * 6, SPREAD_LIMITS[1],
                       [PROXIMAL_LIMITS[1] - self.config.closing_reserve] * 3]
-        aims = contacts - self.config.squeeze * normals
+        aims = contacts - self._squeeze_depths(contacts, normals)[:, None] * normals
         if offset is not None:
             aims = aims + offset
         start = np.r_[np.zeros(6), np.clip(actuated, lower[6:], upper[6:])]
@@ -313,6 +361,17 @@ class Realizer:
                                  x_scale=np.r_[[0.01] * 3, [0.1] * 3, [0.1] * 4])
         x = solution.x
         return position + x[:3], Rotation.from_rotvec(x[3:6]) * rotation, x[6:]
+
+    def _squeeze_depths(self, contacts, normals) -> np.ndarray:
+        """``squeeze``, capped by ``squeeze_share`` of the thickness behind each contact; the
+        last hypothesis's are kept, as its corrections descend again."""
+        key = (contacts.tobytes(), normals.tobytes())
+        if self._depths[0] != key:
+            thickness = self.surface_normals.thickness(contacts, normals,
+                                                       self.config.thickness_width)
+            self._depths = key, np.minimum(self.config.squeeze,
+                                           self.config.squeeze_share * thickness)
+        return self._depths[1]
 
     # -- steps 3 and 4 -------------------------------------------------------------------------
     def _open_colliding_fingers(self, actuated) -> np.ndarray:
@@ -441,17 +500,49 @@ class Realizer:
             self.config.body_clearance, self._body_links)})
         if others:
             return result('hand touches the object with ' + ', '.join(others))
-        quality = l1_quality(realised, -outward, self.centre, self.friction, self.torque_scale,
+        edged = self._fingers_along_edges(outward)
+        if edged:
+            return result(f'finger {", ".join(map(str, edged))} runs within '
+                          f'{self.config.edge_margin * 1000:g} mm of an edge')
+        reason, quality = self.stability_failure(realised, outward)
+        return result(reason and f'realised contacts are {reason}', quality)
+
+    def _fingers_along_edges(self, outward) -> list[int]:
+        """Check (e): fingers (1-based) whose distal link comes within ``edge_margin`` of
+        surface facing more than ``edge_angle_deg`` away from its contact's normal."""
+        if self.config.edge_margin == 0:
+            return []
+        limit = np.cos(np.radians(self.config.edge_angle_deg))
+        edged = []
+        for finger, normal in enumerate(outward):
+            near = self.hand.object_contacts(self.config.edge_margin,
+                                             [FINGERTIP_LINKS[finger]])
+            if near and np.min(self.surface_normals(
+                    np.array([c.position for c in near])) @ normal) < limit:
+                edged.append(finger + 1)
+        return edged
+
+    def stability_failure(self, points, normals=None) -> tuple[str, float]:
+        """Checks (c) and (d) on contact points: why they fail ('' when they pass), and Q.
+
+        Parameters
+        ----------
+        points : ndarray, shape (3, 3)
+            Contacts on the object, object frame.
+        normals : ndarray, shape (3, 3), optional
+            Outward normals at ``points``; the cloud's nearest by default.
+        """
+        normals = self.surface_normals(points) if normals is None else normals
+        quality = l1_quality(points, -normals, self.centre, self.friction, self.torque_scale,
                              self.cone_edges)
         if not quality > self.config.min_quality:
-            return result(f'realised contacts are not force closure (Q = {quality:.3g})',
-                          quality)
-        fragile = fragile_share(self.surface_normals, realised, self.centre, self.friction,
+            return f'not force closure (Q = {quality:.3g})', quality
+        fragile = fragile_share(self.surface_normals, points, self.centre, self.friction,
                                 self.torque_scale, self.cone_edges,
                                 self.config.perturbation_radius,
                                 self.config.perturbation_samples)
         if fragile:
-            return result(f'realised contacts are fragile: {fragile:.0%} of the grasps with '
-                          f'contacts moved by up to {self.config.perturbation_radius * 1000:g}'
-                          ' mm are not force closure', quality)
-        return result('', quality)
+            return (f'fragile: {fragile:.0%} of the grasps with contacts moved by up to '
+                    f'{self.config.perturbation_radius * 1000:g} mm are not force closure',
+                    quality)
+        return '', quality

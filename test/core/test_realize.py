@@ -95,3 +95,57 @@ def test_contact_correction_re_aims_by_the_error_and_halves_a_step_that_misses()
     assert np.all(np.isfinite(outcome.contacts))       # the missing closing is not returned
     realizer.config = RealizationConfig(corrections=0)
     assert realizer._correct(targets, None, None, first) is first
+
+
+def test_check_e_refuses_a_finger_lying_over_a_box_edge():
+    """Check (e): a pad 1 mm short of the milk box's top edge, its distal link reaching over it,
+    comes within 2 mm of the top face; the same pad in the middle of the side face does not.
+    (On the true box such a finger touches the edge, not the face: the evaluation's failures.)"""
+    from fingertip_grasp_ros.core.hand import BarrettHand
+    mesh = load_object('milk_box')  # 7 x 7 x 20 cm, centred: the side face x = 0.035
+    cloud = scan_object(mesh)
+    with BarrettHand() as hand:
+        hand.load_object(mesh)
+        realizer = object.__new__(Realizer)  # only the hand, the normals and the config
+        realizer.hand, realizer.config = hand, RealizationConfig()
+        realizer.surface_normals = SurfaceNormals(cloud.points, cloud.normals)
+        hand.set_configuration(0.0, [1.2, 1.2, 1.2])
+        pads, pad_normals = hand.pad_frames(in_hand_frame=True)
+        link_origin, _ = hand.link_frame('f1_distal_link')
+        along = pads[0] - link_origin  # from the distal joint out to the pad
+        # The pad faces -x (into the side face), the link points up (+z) towards the pad.
+        turn, _ = Rotation.align_vectors([[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+                                         [pad_normals[0], along], weights=[100.0, 1.0])
+        outward = np.tile([1.0, 0.0, 0.0], (3, 1))
+
+        def finger_1_flagged(pad_height):
+            pad_at = np.array([0.035 + 0.0005, 0.0, pad_height])
+            hand.set_pose(pad_at - turn.apply(pads[0]), turn.as_quat())
+            return 1 in realizer._fingers_along_edges(outward)
+
+        assert not finger_1_flagged(0.0)
+        assert finger_1_flagged(0.099)
+        realizer.config = RealizationConfig(edge_margin=0.0)
+        assert not finger_1_flagged(0.099)  # the check turned off
+
+
+def test_thickness_behind_a_contact_is_the_distance_to_the_opposite_face():
+    """The spatula's blade is 8 mm thick, the milk box 7 cm across; an open sheet has no
+    opposite face. The descent squeezes no deeper than a quarter of it."""
+    spatula, box = (scan_object(load_object(name)) for name in ('spatula', 'milk_box'))
+    blade = SurfaceNormals(spatula.points, spatula.normals)
+    on_top = np.array([[0.02, 0.0, 0.004]])
+    assert_allclose(blade.thickness(on_top, [[0.0, 0.0, 1.0]], 0.002), [0.008], atol=1e-3)
+    sides = SurfaceNormals(box.points, box.normals)
+    assert_allclose(sides.thickness([[0.035, 0.0, 0.0]], [[1.0, 0.0, 0.0]], 0.002), [0.07],
+                    atol=1e-3)
+    top_only = box.points[:, 2] > 0.099
+    sheet = SurfaceNormals(box.points[top_only], box.normals[top_only])
+    assert sheet.thickness([[0.0, 0.0, 0.1]], [[0.0, 0.0, 1.0]], 0.002)[0] == np.inf
+
+    realizer = object.__new__(Realizer)
+    realizer.surface_normals, realizer.config = blade, RealizationConfig()
+    realizer._depths = (None, None)
+    depths = realizer._squeeze_depths(np.array([[0.02, 0.0, 0.004], [0.02, 0.0, -0.004]]),
+                                      np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]))
+    assert_allclose(depths, [0.002, 0.002], atol=3e-4)  # a quarter of 8 mm, not 5 mm
