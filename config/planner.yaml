@@ -58,7 +58,7 @@ planner_node:
     # distance palm, knuckles and proximal links must keep from the object; a number in [0, 0.05] m
     body_clearance: 0.001
     # hand starts taken through descent, closing and checks per hypothesis; an integer in [1, 100]
-    attempts: 1
+    attempts: 2
     # how far realised contacts may move and the grasp stay force closure; a number in [0, 0.05] m
     perturbation_radius: 0.003
     # perturbed contact sets checked (0: no check); an integer in [0, 1000]

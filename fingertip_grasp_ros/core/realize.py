@@ -110,7 +110,10 @@ class RealizationConfig:
         object. Range [0, 0.05] m.
     attempts : int
         Clear starts (of the ``candidate_samples``) taken through descent, closing and the
-        checks before the hypothesis is given up; the first failure is the reason.
+        checks before the hypothesis is given up; the first failure is the reason. On the
+        spatula's blade, where no pair of Barrett pads can face each other 8 mm apart and the
+        descent's compromise depends on its start, 2 planned 30 of 30 seeds at r1 against 17
+        with 1; on the bunny and the mug it changes nothing but 15 % longer rounds.
         Range [1, 100].
     perturbation_radius : float
         Check (d): how far (m) each realised contact may move on the cloud and the grasp must
@@ -141,7 +144,7 @@ class RealizationConfig:
     candidate_samples: int = tunable(16, 1, 1000)
     min_quality: float = tunable(1e-3, 0, 1)
     body_clearance: float = tunable(1e-3, 0, 0.05, unit='m')
-    attempts: int = tunable(1, 1, 100)
+    attempts: int = tunable(2, 1, 100)
     perturbation_radius: float = tunable(0.003, 0, 0.05, unit='m')
     perturbation_samples: int = tunable(16, 0, 1000)
     corrections: int = tunable(2, 0, 20)
