@@ -507,7 +507,7 @@ class Realizer:
         if edged:
             return result(f'finger {", ".join(map(str, edged))} runs within '
                           f'{self.config.edge_margin * 1000:g} mm of an edge')
-        reason, quality = self.stability_failure(realised, outward)
+        reason, quality = self._stability_failure(realised, outward)
         return result(reason and f'realised contacts are {reason}', quality)
 
     def _fingers_along_edges(self, outward) -> list[int]:
@@ -525,17 +525,9 @@ class Realizer:
                 edged.append(finger + 1)
         return edged
 
-    def stability_failure(self, points, normals=None) -> tuple[str, float]:
-        """Checks (c) and (d) on contact points: why they fail ('' when they pass), and Q.
-
-        Parameters
-        ----------
-        points : ndarray, shape (3, 3)
-            Contacts on the object, object frame.
-        normals : ndarray, shape (3, 3), optional
-            Outward normals at ``points``; the cloud's nearest by default.
-        """
-        normals = self.surface_normals(points) if normals is None else normals
+    def _stability_failure(self, points, normals) -> tuple[str, float]:
+        """Checks (c) and (d) on contact points (3, 3) with their outward normals (3, 3):
+        why they fail ('' when they pass), and Q."""
         quality = l1_quality(points, -normals, self.centre, self.friction, self.torque_scale,
                              self.cone_edges)
         if not quality > self.config.min_quality:
