@@ -37,7 +37,10 @@ PROXIMAL_LIMITS = (0.0, 2.44)
 DISTAL_LIMITS = (0.0, 0.84)
 #: Links that may touch the object in a precision grasp: the distal links (the pads).
 FINGERTIP_LINKS = ('f1_distal_link', 'f2_distal_link', 'f3_distal_link')
-_SEARCH_DISTANCE = 0.01
+#: Slack (m) beyond the margin asked of ``getClosestPoints``: pybullet drops penetrating pairs
+#: when asked with distance 0. It reports a point per mesh triangle within reach, so the slack
+#: is kept small: 10 mm made a realisation round 15 % slower than 1 mm, with the same results.
+_SEARCH_DISTANCE = 0.001
 _JOINT_LOWER, _JOINT_UPPER = (np.array([s, p, d, s, p, d, p, d]) for s, p, d in
                               zip(SPREAD_LIMITS, PROXIMAL_LIMITS, DISTAL_LIMITS))
 
