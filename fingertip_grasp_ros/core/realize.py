@@ -121,7 +121,9 @@ class RealizationConfig:
     perturbation_samples : int
         Check (d): perturbed grasps drawn (0 turns the check off). Range [0, 1000].
     corrections : int
-        Contact corrections after a failed closing (step 5 of the module docstring).
+        Contact corrections after a failed closing (step 5 of the module docstring). 5
+        instead of 2 took the bunny at r1 from 2.25 to 1.60 rounds and the mug from 1.95 to
+        1.80 (40 seeds each), at 0.48 instead of 0.38 s a round; 7 gained nothing more.
         Range [0, 20].
     edge_margin : float
         Check (e): how near (m) a distal link may come to surface facing away from its contact
@@ -147,7 +149,7 @@ class RealizationConfig:
     attempts: int = tunable(2, 1, 100)
     perturbation_radius: float = tunable(0.003, 0, 0.05, unit='m')
     perturbation_samples: int = tunable(16, 0, 1000)
-    corrections: int = tunable(2, 0, 20)
+    corrections: int = tunable(5, 0, 20)
     edge_margin: float = tunable(0.002, 0, 0.05, unit='m')
     edge_angle_deg: float = tunable(75.0, 0, 180, unit='deg')
 
