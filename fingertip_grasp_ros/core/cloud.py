@@ -10,6 +10,7 @@ import os
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 _log = logging.getLogger(__name__)
 
@@ -183,6 +184,14 @@ def _voxel_keys(points: np.ndarray, voxel: float) -> np.ndarray:
         # too many voxels for one int64 (kilometres at millimetres): rank the rows instead
         return np.unique(index, axis=0, return_inverse=True)[1].reshape(-1)
     return (index[:, 0] * span[1] + index[:, 1]) * span[2] + index[:, 2]
+
+
+def median_spacing(points: np.ndarray) -> float:
+    """Median nearest-neighbour distance of ``points`` (n, 3), metres; 0 for fewer than 2."""
+    if points.shape[0] < 2:
+        return 0.0
+    distance, _ = cKDTree(points).query(points, k=2)
+    return float(np.median(distance[:, 1]))
 
 
 def voxel_downsample(cloud: PointCloud, voxel: float) -> PointCloud:

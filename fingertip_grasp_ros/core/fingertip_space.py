@@ -29,7 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from fingertip_grasp_ros.core.cloud import PointCloud, estimate_normals, voxel_downsample
+from fingertip_grasp_ros.core.cloud import (
+    PointCloud, estimate_normals, median_spacing, voxel_downsample)
 from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
 
 _log = logging.getLogger(__name__)
@@ -124,14 +125,6 @@ class FingertipSpace:
         return self.positions.shape[0]
 
 
-def _support_spacing(points: np.ndarray) -> float:
-    """Median nearest-neighbour distance of ``points`` (metres)."""
-    if points.shape[0] < 2:
-        return 0.0
-    distance, _ = cKDTree(points).query(points, k=2)
-    return float(np.median(distance[:, 1]))
-
-
 def build_fingertip_space(cloud: PointCloud, radius, config: FingertipSpaceConfig =
                           FingertipSpaceConfig()) -> FingertipSpace:
     """Extract the fingertip units of ``cloud`` for a fingertip of ``radius``.
@@ -157,7 +150,7 @@ def build_fingertip_space(cloud: PointCloud, radius, config: FingertipSpaceConfi
     if not working.has_normals:
         working = estimate_normals(working, radius=r / 2)
     candidates = voxel_downsample(working, r / 2)
-    spacing = max(_support_spacing(working.points), config.working_spacing * r)
+    spacing = max(median_spacing(working.points), config.working_spacing * r)
 
     tree = cKDTree(working.points)
     neighbour_lists = tree.query_ball_point(candidates.points, r)

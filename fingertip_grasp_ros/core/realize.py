@@ -27,7 +27,9 @@ reachability sample g:
    normal. The surface pivoted over the cloud rounds a box's edges off by a few millimetres, so
    a finger that clears an edge there touches it on the true box: every one of the milk box's
    7 unstable grasps in 200 evaluation runs had a finger within 2 mm of an edge (90 degrees),
-   against 1 in 12 of its stable ones. The first failed check is the reason.
+   against 1 in 12 of its stable ones; nor does a contact come within ``edge_margin`` plus
+   the cloud's spacing of a cloud point facing so (the bevel has the face's normals). The
+   first failed check is the reason.
    A hypothesis whose reachability residual exceeds ``max_residual`` is refused before any of
    this.
 5. *Contact correction* (the paper's contact-position optimisation, with the closing inside
@@ -126,8 +128,9 @@ class RealizationConfig:
         1.80 (40 seeds each), at 0.48 instead of 0.38 s a round; 7 gained nothing more.
         Range [0, 20].
     edge_margin : float
-        Check (e): how near (m) a distal link may come to surface facing away from its contact
-        (0 turns the check off). Range [0, 0.05] m.
+        Check (e): how near (m) a distal link may come to surface facing away from its contact,
+        and (plus the cloud's spacing) the contact to cloud points facing away (0 turns the
+        check off). Range [0, 0.05] m.
     edge_angle_deg : float
         Check (e): the angle between that surface's normal and the contact's beyond which it is
         an edge; a box's is 90, and at 60 the bunny's sharper curves counted too (10 % more
@@ -415,25 +418,34 @@ class Realizer:
             self.config.body_clearance, self._body_links)})
         if others:
             return result('hand touches the object with ' + ', '.join(others))
-        edged = self._fingers_along_edges(outward)
+        edged = self._fingers_along_edges(realised, outward)
         if edged:
             return result(f'finger {", ".join(map(str, edged))} runs within '
                           f'{self.config.edge_margin * 1000:g} mm of an edge')
         reason, quality = self._stability_failure(realised, outward)
         return result(reason and f'realised contacts are {reason}', quality)
 
-    def _fingers_along_edges(self, outward) -> list[int]:
+    def _fingers_along_edges(self, contacts, outward) -> list[int]:
         """Check (e): fingers (1-based) whose distal link comes within ``edge_margin`` of
-        surface facing more than ``edge_angle_deg`` away from its contact's normal."""
+        surface facing more than ``edge_angle_deg`` away from the contact's normal, or whose
+        contact comes within ``edge_margin`` plus the cloud's spacing of a cloud point facing
+        so. The contact's own test catches a pad on the bevel the surface pivoted over the
+        cloud leaves at a box's edge, whose normals are the face's: the two unstable milk-box
+        grasps of 100 had contacts 0.6 and 1.1 mm from an edge, the side face's nearest
+        points 2-3 mm away."""
         if self.config.edge_margin == 0:
             return []
         limit = np.cos(np.radians(self.config.edge_angle_deg))
         edged = []
-        for finger, normal in enumerate(outward):
+        for finger, (contact, normal) in enumerate(zip(contacts, outward)):
             near = self.hand.object_contacts(self.config.edge_margin,
                                              [FINGERTIP_LINKS[finger]])
-            if near and np.min(self.surface_normals(
-                    np.array([c.position for c in near])) @ normal) < limit:
+            around = [self.surface_normals.normals_within(
+                contact, self.config.edge_margin + self.surface_normals.spacing)]
+            if near:
+                around.append(self.surface_normals(np.array([c.position for c in near])))
+            facing = np.concatenate(around) @ normal
+            if len(facing) and np.min(facing) < limit:
                 edged.append(finger + 1)
         return edged
 

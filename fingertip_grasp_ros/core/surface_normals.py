@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from fingertip_grasp_ros.core.cloud import median_spacing
 from fingertip_grasp_ros.core.quality import l1_quality
 
 
@@ -17,15 +18,26 @@ class SurfaceNormals:
     ----------
     points, normals : ndarray, shape (N, 3)
         Surface points and their outward unit normals, object frame.
+
+    Attributes
+    ----------
+    spacing : float
+        The points' median nearest-neighbour distance, metres.
     """
 
     def __init__(self, points: np.ndarray, normals: np.ndarray):
         self._tree = cKDTree(points)
         self.points, self.normals = self._tree.data, normals
+        self.spacing = median_spacing(self.points)
 
     def __call__(self, positions: np.ndarray) -> np.ndarray:
         _, index = self._tree.query(np.atleast_2d(positions))
         return self.normals[index]
+
+    def normals_within(self, position, radius: float) -> np.ndarray:
+        """Outward normals, shape (k, 3), of the surface points within ``radius`` metres of
+        ``position`` (3,); k may be 0."""
+        return self.normals[np.asarray(self._tree.query_ball_point(position, radius), int)]
 
     def thickness(self, contacts, normals, width: float) -> np.ndarray:
         """How thick the object is behind each contact: the distance inwards (along minus the

@@ -49,7 +49,7 @@ _DESCRIPTIONS = {
     'min_quality': 'Q the realised contacts must exceed',
     'body_clearance': 'distance palm, knuckles and proximal links must keep from the object',
     'attempts': 'hand starts taken through descent, closing and checks per hypothesis',
-    'edge_margin': 'check (e): nearest a distal link may come to an edge (0: off)',
+    'edge_margin': 'check (e): nearest a distal link or a contact may come to an edge (0: off)',
     'edge_angle_deg': 'check (e): normal angle from the contact\'s that makes an edge',
     'perturbation_radius': 'how far realised contacts may move and the grasp stay force closure',
     'perturbation_samples': 'perturbed contact sets checked (0: no check)',

@@ -60,7 +60,9 @@ def test_contact_correction_re_aims_by_the_error_and_halves_a_step_that_misses()
 def test_check_e_refuses_a_finger_lying_over_a_box_edge():
     """Check (e): a pad 1 mm short of the milk box's top edge, its distal link reaching over it,
     comes within 2 mm of the top face; the same pad in the middle of the side face does not.
-    (On the true box such a finger touches the edge, not the face: the evaluation's failures.)"""
+    A contact 1.5 mm from the edge is refused on the cloud alone, with no link near (the
+    surface's bevel there has the face's normals). On the true box such a finger touches the
+    edge, not the face: the evaluation's failures."""
     from fingertip_grasp_ros.core.hand import BarrettHand
     mesh = load_object('milk_box')  # 7 x 7 x 20 cm, centred: the side face x = 0.035
     cloud = scan_object(mesh)
@@ -77,16 +79,20 @@ def test_check_e_refuses_a_finger_lying_over_a_box_edge():
         turn, _ = Rotation.align_vectors([[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
                                          [pad_normals[0], along], weights=[100.0, 1.0])
         outward = np.tile([1.0, 0.0, 0.0], (3, 1))
+        mid_face = np.tile([0.035, 0.0, 0.0], (3, 1))
 
-        def finger_1_flagged(pad_height):
+        def finger_1_flagged(pad_height, contacts=mid_face):
             pad_at = np.array([0.035 + 0.0005, 0.0, pad_height])
             hand.set_pose(pad_at - turn.apply(pads[0]), turn.as_quat())
-            return 1 in realizer._fingers_along_edges(outward)
+            return 1 in realizer._fingers_along_edges(contacts, outward)
 
         assert not finger_1_flagged(0.0)
-        assert finger_1_flagged(0.099)
+        assert finger_1_flagged(0.099)  # the link alone: its contact is mid-face
+        near_edge = mid_face + [0.0, 0.0, 0.0985]
+        assert finger_1_flagged(1.0, near_edge)  # the hand a metre away: the contact alone
+        assert not finger_1_flagged(1.0, mid_face)
         realizer.config = RealizationConfig(edge_margin=0.0)
-        assert not finger_1_flagged(0.099)  # the check turned off
+        assert not finger_1_flagged(0.099, near_edge)  # the check turned off
 
 
 def test_squeeze_is_capped_at_a_quarter_of_the_thickness_behind_a_contact():
