@@ -128,6 +128,11 @@ class Grasp:
         The URDF's joints, :data:`~fingertip_grasp_ros.core.hand.JOINT_NAMES`.
     joint_positions : ndarray, shape (8,)
         Radians, in ``joint_names`` order.
+    preshape_positions : ndarray, shape (8,)
+        The pre-shape the fingers closed from in planning, same order: approach with the hand
+        at ``position`` in this pre-shape, then close until contact (the evaluation executes
+        it so). Each finger is open by ``preshape_opening`` from the descent's flexion, or
+        further where it touched the object there.
     position : ndarray, shape (3,)
         Palm frame (``palm_link``) origin, metres.
     quat_xyzw : ndarray, shape (4,)
@@ -151,6 +156,7 @@ class Grasp:
 
     joint_names: tuple
     joint_positions: np.ndarray
+    preshape_positions: np.ndarray
     position: np.ndarray
     quat_xyzw: np.ndarray
     contacts: np.ndarray
@@ -168,6 +174,7 @@ class Grasp:
             'frame_id': self.frame_id,
             'joint_names': list(self.joint_names),
             'joint_positions': self.joint_positions.tolist(),
+            'preshape_positions': self.preshape_positions.tolist(),
             'pose': {'frame_id': self.frame_id, 'position': self.position.tolist(),
                      'orientation_xyzw': self.quat_xyzw.tolist()},
             'contacts': self.contacts.tolist(),
@@ -440,7 +447,8 @@ class GraspPlanner:
                 continue
             key = tuple(sorted(outcome.cells))
             if key not in found:
-                found[key] = Grasp(JOINT_NAMES, realised.joint_positions, realised.position,
+                found[key] = Grasp(JOINT_NAMES, realised.joint_positions,
+                                   realised.preshape_positions, realised.position,
                                    realised.quat_xyzw, realised.contacts,
                                    realised.contact_normals, np.array(targets),
                                    realised.quality, outcome.evaluation.residual,

@@ -184,6 +184,9 @@ class Realization:
     contact_error : float
         Largest distance between a realised and its synthesised contact, metres (inf when a
         finger does not touch).
+    preshape_positions : ndarray, shape (8,)
+        The joints the fingers closed from (the pre-shape, opened further where a finger
+        touched the object in it); the joints as they are for a failure before any closing.
     """
 
     success: bool
@@ -195,6 +198,7 @@ class Realization:
     contact_normals: np.ndarray
     quality: float
     contact_error: float
+    preshape_positions: np.ndarray
 
 
 class Realizer:
@@ -380,8 +384,9 @@ class Realizer:
         """A failure before any closing: the hand as it is, no contacts."""
         position, quat = self.hand.pose()
         nowhere = np.full((3, 3), np.nan)
-        return Realization(False, reason, self.hand.joint_positions(), position, quat, nowhere,
-                           nowhere, 0.0, float('inf'))
+        joints = self.hand.joint_positions()
+        return Realization(False, reason, joints, position, quat, nowhere, nowhere, 0.0,
+                           float('inf'), joints)
 
     def _attempt(self, contacts, normals, start, offset=None) -> Realization:
         """Steps 2-4 from one clear start ``(position, rotation, actuated)``, the descent's
@@ -396,6 +401,7 @@ class Realizer:
             self.hand.set_pose(position, rotation.as_quat())
         flex = self._open_colliding_fingers(actuated)
         self.hand.set_configuration(actuated[0], flex)
+        preshape = self.hand.joint_positions()
         touches = self.hand.close_until_contact(step=self.config.close_step)
 
         for finger, touch in enumerate(touches):
@@ -409,7 +415,8 @@ class Realizer:
             error = (float(np.max(np.linalg.norm(realised - contacts, axis=1)))
                      if np.all(touching) else float('inf'))
             return Realization(reason == '', reason, self.hand.joint_positions(), position,
-                               rotation.as_quat(), realised, outward, quality, error)
+                               rotation.as_quat(), realised, outward, quality, error,
+                               preshape)
 
         if not np.all(touching):
             missing = ', '.join(f'finger {i + 1}' for i in np.flatnonzero(~touching))

@@ -20,7 +20,8 @@ _HAND_RGBA = (0.35, 0.35, 0.4, 0.6)
 
 def check_finite_grasp(grasp: Grasp) -> None:
     """Raise ValueError when a grasp has a non-finite pose, joint or contact value."""
-    for name in ('joint_positions', 'position', 'quat_xyzw', 'contacts', 'contact_normals'):
+    for name in ('joint_positions', 'preshape_positions', 'position', 'quat_xyzw', 'contacts',
+                 'contact_normals'):
         if not np.all(np.isfinite(getattr(grasp, name))):
             raise ValueError(f'grasp has non-finite {name}')
     if not abs(np.linalg.norm(grasp.quat_xyzw) - 1.0) < 1e-6:

@@ -81,7 +81,7 @@ class TrueObject:
 
 
 def execute_grasp(obj: TrueObject, joint_positions, position, quat_xyzw, *,
-                  preshape_opening: float = 0.25,
+                  preshape_positions=None, preshape_opening: float = 0.25,
                   close_step: float = 0.05, friction: float = 0.5,
                   cone_edges: int = 8) -> Execution:
     """Place the hand at the planned pose and pre-shape, close on the true mesh, judge.
@@ -93,10 +93,14 @@ def execute_grasp(obj: TrueObject, joint_positions, position, quat_xyzw, *,
         The planned joints (JOINT_NAMES order).
     position, quat_xyzw : array-like, shapes (3,) and (4,)
         The planned palm pose in the object frame.
+    preshape_positions : array-like, shape (8,), optional
+        The planned pre-shape (:attr:`Grasp.preshape_positions`); without it, the planned
+        joints with every finger opened by ``preshape_opening`` radians.
     """
     hand = obj.hand
     hand.set_pose(position, quat_xyzw)
-    hand.set_joint_positions(preshape_joints(joint_positions, preshape_opening))
+    hand.set_joint_positions(preshape_joints(joint_positions, preshape_opening)
+                             if preshape_positions is None else preshape_positions)
     touches = hand.close_until_contact(step=close_step)
     contacts = np.full((3, 3), np.nan)
     for finger, touch in enumerate(touches):
@@ -122,8 +126,9 @@ def contact_tolerance(obj: TrueObject, contacts, radius: float, samples: int,
 
     Each of the three contacts is moved to a random surface point within ``radius`` of it
     (true surface, with its normal); returns the fraction of ``samples`` such triples with
-    Q > 0, counted by :func:`~fingertip_grasp_ros.core.surface_normals.perturbed_force_closure` as
-    the planner's check (d) counts it on the cloud.
+    Q > 0, counted by
+    :func:`~fingertip_grasp_ros.core.surface_normals.perturbed_force_closure` as the
+    planner's check (d) counts it on the cloud.
     """
     return perturbed_force_closure(obj.surface, contacts, obj.centroid, friction,
                                    obj.torque_scale, cone_edges, radius, samples, rng) / samples

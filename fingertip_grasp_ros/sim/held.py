@@ -106,6 +106,7 @@ def convex_decomposition(mesh: TriangleMesh, cache_dir: str | None = None) -> st
 
 
 def held_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *,
+              preshape_positions=None,
               friction: float = 0.5, preshape_opening: float = 0.25, density: float = 400.0,
               lift: float = 0.1, shake_g: float = 2.0, shake_hz: float = 4.0,
               drift_tolerance: float = 0.03, urdf_path: str | None = None) -> HeldResult:
@@ -119,10 +120,13 @@ def held_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *,
         The planned joints, JOINT_NAMES order.
     position, quat_xyzw : array-like, shapes (3,) and (4,)
         The planned palm pose in the object frame.
+    preshape_positions : array-like, shape (8,), optional
+        The planned pre-shape the fingers close from (:attr:`Grasp.preshape_positions`).
     friction : float
         Coulomb coefficient between hand and object.
     preshape_opening : float
-        Radians every finger opens by from the planned flexion before closing.
+        Without ``preshape_positions``: radians every finger opens by from the planned
+        flexion before closing.
     density : float
         kg/m^3 over the convex hull's volume.
     lift : float
@@ -167,7 +171,8 @@ def held_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *,
         pybullet.changeDynamics(body, -1, lateralFriction=friction, spinningFriction=0.001,
                                 physicsClientId=client)
 
-        start = preshape_joints(joint_positions, preshape_opening)
+        start = (preshape_joints(joint_positions, preshape_opening)
+                 if preshape_positions is None else np.asarray(preshape_positions, float))
         for name, value in zip(JOINT_NAMES, start):
             pybullet.resetJointState(hand, joint_index[name], float(value),
                                      physicsClientId=client)

@@ -107,14 +107,13 @@ def run_task(task: Task) -> dict:
     if result.success:
         grasp = result.grasp
         execution = execute_grasp(truth, grasp.joint_positions, grasp.position, grasp.quat_xyzw,
-                                  preshape_opening=planner.config.preshape_opening,
+                                  preshape_positions=grasp.preshape_positions,
                                   close_step=planner.config.close_step, friction=task.friction)
         record.update(stable=execution.stable, true_quality=execution.quality,
                       execution=execution.reason, other_links=list(execution.other_links),
                       planned_quality=grasp.quality, grasp=grasp.to_dict())
         hold = held_test(mesh, grasp.joint_positions, grasp.position, grasp.quat_xyzw,
-                         friction=task.friction,
-                         preshape_opening=planner.config.preshape_opening)
+                         preshape_positions=grasp.preshape_positions, friction=task.friction)
         record.update(held=hold.held, held_reason=hold.reason, held_drift=hold.drift,
                       mass=hold.mass)
         if task.method == 'hfts':

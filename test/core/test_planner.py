@@ -43,6 +43,12 @@ def test_plans_a_checked_grasp_on_the_milk_box(milk_box_result, milk_box_cloud, 
         hand.set_pose(grasp.position, grasp.quat_xyzw)
         touching = {c.link for c in hand.object_contacts(0.5e-3)}
         assert touching <= set(FINGERTIP_LINKS) and len(touching) == 3
+        # The pre-shape is clear of the object, and closing from it lands on the contacts.
+        hand.set_joint_positions(grasp.preshape_positions)
+        assert not hand.object_contacts(0.0)
+        assert np.all(grasp.preshape_positions[[1, 4, 6]] < grasp.joint_positions[[1, 4, 6]])
+        landed = hand.close_until_contact(step=planner.config.close_step)
+        assert_allclose([touch.position for touch in landed], grasp.contacts, atol=1e-3)
     centre = milk_box_cloud.centroid
     scale = float(np.max(np.linalg.norm(milk_box_cloud.points - centre, axis=1)))
     # Q about the full cloud's centroid (the planner uses the thinned cloud's: a hair apart).

@@ -20,7 +20,7 @@ def _realization(contacts, success=False):
     contacts = np.asarray(contacts, dtype=float)
     return Realization(success, '' if success else 'not force closure', np.zeros(8),
                        np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]), contacts, contacts, 0.0,
-                       float('inf'))
+                       float('inf'), np.zeros(8))
 
 
 def test_contact_correction_re_aims_by_the_error_and_halves_a_step_that_misses():

@@ -157,7 +157,8 @@ def test_a_corrupted_reachability_cache_is_rebuilt_on_start(ros_context, spin, d
 def test_nothing_non_finite_is_ever_published():
     from fingertip_grasp_ros.core.planner import Grasp
     from fingertip_grasp_ros.core.hand import JOINT_NAMES
-    good = dict(joint_names=JOINT_NAMES, joint_positions=np.zeros(8), position=np.zeros(3),
+    good = dict(joint_names=JOINT_NAMES, joint_positions=np.zeros(8),
+                preshape_positions=np.zeros(8), position=np.zeros(3),
                 quat_xyzw=np.array([0, 0, 0, 1.0]), contacts=np.zeros((3, 3)),
                 contact_normals=np.eye(3), target_contacts=np.zeros((3, 3)), quality=0.1,
                 residual=0.1, psi=0.0, contact_error=0.0, frame_id='f')
