@@ -217,10 +217,11 @@ def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
                    progress=None) -> ReplaySummary:
     """Plan a grasp for every ``every``-th cloud of a bag.
 
-    Writes one JSON line per considered cloud (stamp, success, reason, pose, joints, quality,
-    time) and, when ``out_bag`` is given, a bag with ``grasp/pose``, ``grasp/joint_states``
-    and ``grasp/markers`` stamped like their input clouds. Plan ``i`` uses the generator
-    ``default_rng([seed, index])``, so a result does not depend on which other clouds ran.
+    Writes one JSON line per considered cloud (stamp, success, reason, pose, joints,
+    pre-shape, quality, time) and, when ``out_bag`` is given, a bag with ``grasp/pose``,
+    ``grasp/joint_states``, ``grasp/preshape`` and ``grasp/markers`` stamped like their input
+    clouds. Plan ``i`` uses the generator ``default_rng([seed, index])``, so a result does
+    not depend on which other clouds ran.
 
     Raises
     ------
@@ -247,6 +248,7 @@ def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
             outputs = {name: writer.add_connection(name, kind, typestore=typestore) for name, kind
                        in (('/grasp/pose', 'geometry_msgs/msg/PoseStamped'),
                            ('/grasp/joint_states', 'sensor_msgs/msg/JointState'),
+                           ('/grasp/preshape', 'sensor_msgs/msg/JointState'),
                            ('/grasp/markers', 'visualization_msgs/msg/MarkerArray'))}
         with GraspPlanner(config) as planner:
             for item in read_clouds(reader, topic):
@@ -282,6 +284,7 @@ def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
                         record.update(pose=grasp_record['pose'],
                                       joint_names=grasp_record['joint_names'],
                                       joint_positions=grasp_record['joint_positions'],
+                                      preshape_positions=grasp_record['preshape_positions'],
                                       quality=grasp.quality,
                                       reachability_residual=grasp.residual)
                         if writer is not None:
@@ -304,6 +307,7 @@ def _write_grasp(writer, outputs, planner, cloud, result, header, timestamp_ns) 
     markers = messages.grasp_markers(planner, cloud, grasp, header)
     for name, message in (('/grasp/pose', messages.pose_stamped(grasp, header)),
                           ('/grasp/joint_states', messages.joint_state(grasp, header)),
+                          ('/grasp/preshape', messages.joint_state(grasp, header, True)),
                           ('/grasp/markers', markers)):
         writer.write(outputs[name], timestamp_ns, serialize_message(message))
 

@@ -50,10 +50,12 @@ def pose_stamped(grasp: Grasp, header: Header) -> PoseStamped:
     return PoseStamped(header=header, pose=_pose(grasp.position, grasp.quat_xyzw))
 
 
-def joint_state(grasp: Grasp, header: Header) -> JointState:
-    """Every joint of the URDF by name, radians."""
+def joint_state(grasp: Grasp, header: Header, preshape: bool = False) -> JointState:
+    """Every joint of the URDF by name, radians: the grasp's, or (``preshape``) the pre-shape
+    to approach in before closing."""
+    values = grasp.preshape_positions if preshape else grasp.joint_positions
     return JointState(header=header, name=list(grasp.joint_names),
-                      position=[float(v) for v in grasp.joint_positions])
+                      position=[float(v) for v in values])
 
 
 def pose_array(grasps, header: Header) -> PoseArray:

@@ -90,6 +90,7 @@ class PlannerNode(Node):
 
         self._pose_pub = self.create_publisher(PoseStamped, 'grasp/pose', RESULT_QOS)
         self._joints_pub = self.create_publisher(JointState, 'grasp/joint_states', RESULT_QOS)
+        self._preshape_pub = self.create_publisher(JointState, 'grasp/preshape', RESULT_QOS)
         self._candidates_pub = self.create_publisher(PoseArray, 'grasp/candidates', RESULT_QOS)
         self._markers_pub = self.create_publisher(MarkerArray, 'grasp/markers', RESULT_QOS)
         self.create_subscription(PointCloud2, 'points', self._on_cloud, qos_profile_sensor_data,
@@ -273,6 +274,7 @@ class PlannerNode(Node):
         markers = messages.grasp_markers(planner, item.cloud, grasp, header)
         self._pose_pub.publish(messages.pose_stamped(grasp, header))
         self._joints_pub.publish(messages.joint_state(grasp, header))
+        self._preshape_pub.publish(messages.joint_state(grasp, header, preshape=True))
         self._candidates_pub.publish(messages.pose_array(result.grasps, header))
         self._markers_pub.publish(markers)
         self.counters['published'] += 1
@@ -297,7 +299,7 @@ USAGE = """Hierarchical Fingertip Space grasp planner for the Barrett hand.
       -p fingertip_radius:=0.026 --params-file share/fingertip_grasp_ros/config/planner.yaml]
 
 Subscribes:  points (sensor_msgs/PointCloud2)
-Publishes:   grasp/pose, grasp/joint_states, grasp/candidates, grasp/markers
+Publishes:   grasp/pose, grasp/joint_states, grasp/preshape, grasp/candidates, grasp/markers
 Service:     plan_grasp (std_srvs/srv/Trigger)
 Interface documentation: share/fingertip_grasp_ros/msg_docs/planner_node.md
 """

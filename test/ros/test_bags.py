@@ -65,13 +65,14 @@ def test_scan_then_replay_matches_planning_directly(tmp_path, bunny, manifold, s
             if direct.success:
                 assert_allclose(record['pose']['position'], direct.grasp.position)
                 assert_allclose(record['joint_positions'], direct.grasp.joint_positions)
+                assert_allclose(record['preshape_positions'], direct.grasp.preshape_positions)
                 assert record['pose']['frame_id'] == 'camera_depth_optical'
 
     reader = Reader(out_bag)
     reader.open()
     counts = {c.topic: c.msgcount for c in reader.connections}
-    assert counts == {'/grasp/pose': summary.successes, '/grasp/joint_states': summary.successes,
-                      '/grasp/markers': summary.successes}
+    assert counts == {topic: summary.successes for topic in (
+        '/grasp/pose', '/grasp/joint_states', '/grasp/preshape', '/grasp/markers')}
     poses = [deserialize_message(bytes(raw), PoseStamped) for c, _, raw in
              reader.messages([c for c in reader.connections if c.topic == '/grasp/pose'])]
     reader.close()

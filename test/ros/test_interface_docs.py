@@ -10,6 +10,6 @@ def test_every_parameter_is_documented_with_its_default():
     for name, default, _ in parameter_declarations():
         shown = str(default).lower() if isinstance(default, bool) else str(default)
         assert f'| `{name}` | ' in text and f'| `{shown}` |' in text, name
-    for topic in ('`points`', '`grasp/pose`', '`grasp/joint_states`', '`grasp/candidates`',
-                  '`grasp/markers`', '`plan_grasp`'):
+    for topic in ('`points`', '`grasp/pose`', '`grasp/joint_states`', '`grasp/preshape`',
+                  '`grasp/candidates`', '`grasp/markers`', '`plan_grasp`'):
         assert topic in text

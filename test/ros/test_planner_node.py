@@ -93,11 +93,12 @@ def test_plans_on_request_and_publishes_latched_results(node, client_node,
 
     received = {}
     for topic, kind in (('grasp/pose', PoseStamped), ('grasp/joint_states', JointState),
-                        ('grasp/candidates', PoseArray), ('grasp/markers', MarkerArray)):
+                        ('grasp/preshape', JointState), ('grasp/candidates', PoseArray),
+                        ('grasp/markers', MarkerArray)):
         # Subscribed after the fact: transient-local delivers the last grasp anyway.
         client_node.create_subscription(kind, topic, lambda m, t=topic: received.setdefault(t, m),
                                         RESULT_QOS)
-    assert wait_for(lambda: len(received) == 4, 10.0), sorted(received)
+    assert wait_for(lambda: len(received) == 5, 10.0), sorted(received)
     pose = received['grasp/pose']
     assert pose.header.frame_id == 'camera_depth_optical' and pose.header.stamp == stamp
     q = pose.pose.orientation
@@ -105,6 +106,10 @@ def test_plans_on_request_and_publishes_latched_results(node, client_node,
     joints = received['grasp/joint_states']
     assert list(joints.name) == list(JOINT_NAMES) and len(joints.position) == len(joints.name)
     assert np.all(np.isfinite(joints.position))
+    preshape = received['grasp/preshape']
+    assert list(preshape.name) == list(JOINT_NAMES) and preshape.header.stamp == stamp
+    flexions = [JOINT_NAMES.index(f'{f}_proximal_joint') for f in ('f1', 'f2', 'f3')]
+    assert np.all(np.array(preshape.position)[flexions] < np.array(joints.position)[flexions])
     markers = received['grasp/markers'].markers
     namespaces = {m.ns for m in markers}
     assert {'contacts', 'friction_cones', 'fingertip_units', 'hand'} <= namespaces
