@@ -13,7 +13,8 @@ reachability sample g:
 3. *Pre-shape and closing.* Every finger opens by ``preshape_opening`` radians, fingers that
    still touch the object open further until free, then all fingers close until contact
    (:meth:`BarrettHand.close_until_contact`, with breakaway). The distal links' touching
-   points are the realised contacts C+.
+   points are the realised contacts C+; the joints the closing started from are the grasp's
+   pre-shape, which a robot (and the evaluation) approaches in and closes from.
 4. *Checks.* (a) every finger touches with its distal link; (b) no other link (palm, knuckles,
    proximal links) touches or penetrates the object; (c) the grasp on C+ is force closure,
    Q > 0, with the object's surface normals at C+ (from the cloud, which is more reliable than
