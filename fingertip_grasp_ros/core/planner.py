@@ -25,9 +25,9 @@ from fingertip_grasp_ros.core.hand import JOINT_NAMES, BarrettHand
 from fingertip_grasp_ros.core.hierarchy import HierarchyConfig, build_hierarchy
 from fingertip_grasp_ros.core.reachability import ReachabilityConfig, load_or_build_manifold
 from fingertip_grasp_ros.core.realize import RealizationConfig, Realizer
-from fingertip_grasp_ros.core.surface_normals import SurfaceNormals
 from fingertip_grasp_ros.core.search import GraspObjective, SearchConfig, multilevel_search
 from fingertip_grasp_ros.core.surface import reconstruct_surface
+from fingertip_grasp_ros.core.surface_normals import SurfaceNormals
 from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
 
 #: Clouds denser than this (metres) are thinned before normals, surface and clearance.
