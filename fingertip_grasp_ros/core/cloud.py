@@ -186,11 +186,12 @@ def _voxel_keys(points: np.ndarray, voxel: float) -> np.ndarray:
     return (index[:, 0] * span[1] + index[:, 1]) * span[2] + index[:, 2]
 
 
-def median_spacing(points: np.ndarray) -> float:
-    """Median nearest-neighbour distance of ``points`` (n, 3), metres; 0 for fewer than 2."""
+def median_spacing(points: np.ndarray, tree: cKDTree | None = None) -> float:
+    """Median nearest-neighbour distance of ``points`` (n, 3), metres; 0 for fewer than 2.
+    ``tree``, a cKDTree of ``points`` the caller already has, saves building one."""
     if points.shape[0] < 2:
         return 0.0
-    distance, _ = cKDTree(points).query(points, k=2)
+    distance, _ = (cKDTree(points) if tree is None else tree).query(points, k=2)
     return float(np.median(distance[:, 1]))
 
 

@@ -150,9 +150,9 @@ def build_fingertip_space(cloud: PointCloud, radius, config: FingertipSpaceConfi
     if not working.has_normals:
         working = estimate_normals(working, radius=r / 2)
     candidates = voxel_downsample(working, r / 2)
-    spacing = max(median_spacing(working.points), config.working_spacing * r)
-
     tree = cKDTree(working.points)
+    spacing = max(median_spacing(working.points, tree), config.working_spacing * r)
+
     neighbour_lists = tree.query_ball_point(candidates.points, r)
     counts = np.fromiter((len(n) for n in neighbour_lists), dtype=np.int64,
                          count=len(neighbour_lists))

@@ -4,6 +4,8 @@ a little (realisation's check (d), the evaluation's tolerance, paper Fig. 9).
 """
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -19,16 +21,17 @@ class SurfaceNormals:
     points, normals : ndarray, shape (N, 3)
         Surface points and their outward unit normals, object frame.
 
-    Attributes
-    ----------
-    spacing : float
-        The points' median nearest-neighbour distance, metres.
     """
 
     def __init__(self, points: np.ndarray, normals: np.ndarray):
         self._tree = cKDTree(points)
         self.points, self.normals = self._tree.data, normals
-        self.spacing = median_spacing(self.points)
+
+    @cached_property
+    def spacing(self) -> float:
+        """The points' median nearest-neighbour distance, metres (computed when first asked:
+        only check (e) needs it)."""
+        return median_spacing(self.points, self._tree)
 
     def __call__(self, positions: np.ndarray) -> np.ndarray:
         _, index = self._tree.query(np.atleast_2d(positions))
