@@ -86,8 +86,12 @@ def opened_flex(flex, opening: float) -> np.ndarray:
     return np.maximum(np.asarray(flex, dtype=float) - opening, PROXIMAL_LIMITS[0])
 
 
-def preshape_joints(joint_positions, opening: float) -> np.ndarray:
-    """The pre-shape of a grasp: its joints (8,) with every finger opened by ``opening``."""
+def preshape_joints(joint_positions, opening: float, planned=None) -> np.ndarray:
+    """The pre-shape (8,) a grasp closes from: ``planned`` (its
+    :attr:`~fingertip_grasp_ros.core.planner.Grasp.preshape_positions`) when given, else its
+    joints (8,) with every finger opened by ``opening`` (a grasp recorded without one)."""
+    if planned is not None:
+        return np.asarray(planned, dtype=float)
     joints = np.asarray(joint_positions, dtype=float)
     return coupled_joints(joints[0], opened_flex(joints[[1, 4, 6]], opening))
 

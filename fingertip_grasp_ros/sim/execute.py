@@ -99,8 +99,8 @@ def execute_grasp(obj: TrueObject, joint_positions, position, quat_xyzw, *,
     """
     hand = obj.hand
     hand.set_pose(position, quat_xyzw)
-    hand.set_joint_positions(preshape_joints(joint_positions, preshape_opening)
-                             if preshape_positions is None else preshape_positions)
+    hand.set_joint_positions(preshape_joints(joint_positions, preshape_opening,
+                                             preshape_positions))
     touches = hand.close_until_contact(step=close_step)
     contacts = np.full((3, 3), np.nan)
     for finger, touch in enumerate(touches):

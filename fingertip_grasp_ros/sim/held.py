@@ -171,8 +171,7 @@ def held_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *,
         pybullet.changeDynamics(body, -1, lateralFriction=friction, spinningFriction=0.001,
                                 physicsClientId=client)
 
-        start = (preshape_joints(joint_positions, preshape_opening)
-                 if preshape_positions is None else np.asarray(preshape_positions, float))
+        start = preshape_joints(joint_positions, preshape_opening, preshape_positions)
         for name, value in zip(JOINT_NAMES, start):
             pybullet.resetJointState(hand, joint_index[name], float(value),
                                      physicsClientId=client)
