@@ -47,7 +47,6 @@ def test_fragile_share_refuses_a_box_grasp_with_a_contact_on_an_edge():
     assert share(on_edge, samples=0) == 0.0  # the check turned off
 
 
-
 def test_thickness_behind_a_contact_is_the_distance_to_the_opposite_face():
     """The spatula's blade is 8 mm thick, the milk box 7 cm across; an open sheet has no
     opposite face."""
