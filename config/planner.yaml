@@ -69,6 +69,8 @@ planner_node:
     edge_margin: 0.002
     # check (e): normal angle from the contact's that makes an edge; a number in [0, 180] deg
     edge_angle_deg: 75.0
+    # how far the descent may move the spread from its start sample's; a number in [0, 3.15] rad
+    spread_window: 0.5
     # samples of the reachability manifold; an integer in [10, 1e+07] (read-only)
     reachability_samples: 20000
     # restarts of Algorithm 1 before giving up; an integer in [1, 10000]

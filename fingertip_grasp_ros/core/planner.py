@@ -99,6 +99,7 @@ class PlannerConfig:
     corrections: int = RealizationConfig.__dataclass_fields__['corrections']
     edge_margin: float = RealizationConfig.__dataclass_fields__['edge_margin']
     edge_angle_deg: float = RealizationConfig.__dataclass_fields__['edge_angle_deg']
+    spread_window: float = RealizationConfig.__dataclass_fields__['spread_window']
     reachability_samples: int = tunable(20000, 10, 10 ** 7)
     max_rounds: int = tunable(20, 1, 10000)
     time_budget: float = tunable(10.0, 0, 3600, low_open=True, unit='s')

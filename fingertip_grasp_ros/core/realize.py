@@ -9,7 +9,7 @@ reachability sample g:
    pads face their contacts) places the palm.
 2. *Descent.* A finite-difference (numerical-gradient) least-squares descent on the palm pose
    and the 4 actuated joints brings the pad centres onto C* and the pad normals against the
-   contact normals, within the joint limits.
+   contact normals, within the joint limits and ``spread_window`` of the sample's spread.
 3. *Pre-shape and closing.* Every finger opens by ``preshape_opening`` radians, fingers that
    still touch the object open further until free, then all fingers close until contact
    (:meth:`BarrettHand.close_until_contact`, with breakaway). The distal links' touching
@@ -136,6 +136,13 @@ class RealizationConfig:
         Check (e): the angle between that surface's normal and the contact's beyond which it is
         an edge; a box's is 90, and at 60 the bunny's sharper curves counted too (10 % more
         rounds). Range [0, 180] deg.
+    spread_window : float
+        How far (radians) the descent may move the spread from its start's. Unbounded, it
+        took the spatula's blade grasps (fingers 1 and 2 wrapped round its long edge 8-9 cm
+        apart, the thumb between them on the other face) to a spread near pi, all three pads
+        on one face; 0.5 took the spatula from 8.75 to 6.50 rounds at r1 and 6.60 to 2.80 at
+        r2, the mug at r1 from 2.00 to 1.67 (20 and 30 seeds), the bunny and milk box
+        unchanged; 0.2 was too tight (10.75 and 12.15). Range [0, 3.15] rad.
     """
 
     normal_weight: float = tunable(0.02, 0, 1, unit='m')
@@ -156,6 +163,7 @@ class RealizationConfig:
     corrections: int = tunable(5, 0, 20)
     edge_margin: float = tunable(0.002, 0, 0.05, unit='m')
     edge_angle_deg: float = tunable(75.0, 0, 180, unit='deg')
+    spread_window: float = tunable(0.5, 0, 3.15, unit='rad')
 
     def __post_init__(self):
         validate_tunables(self)
@@ -268,8 +276,14 @@ class Realizer:
         if offset is not None:
             aims = aims + offset
         start = np.r_[np.zeros(6), np.clip(actuated, lower[6:], upper[6:])]
+        lower[6] = max(lower[6], start[6] - self.config.spread_window)
+        upper[6] = min(upper[6], start[6] + self.config.spread_window)
         base = rotation.as_matrix()
         cache = {}
+        # pybullet's link frames carry float noise that depends on the base pose, and a
+        # millimetre there can tip the descent into another basin: with the palm at the origin
+        # the outcome depends on the arguments only, not on where the hand was left
+        self.hand.set_pose(np.zeros(3), [0.0, 0.0, 0.0, 1.0])
 
         def residuals(x):
             pads, pad_normals = self._pads_in_hand(x[6:], cache)

@@ -51,6 +51,7 @@ _DESCRIPTIONS = {
     'attempts': 'hand starts taken through descent, closing and checks per hypothesis',
     'edge_margin': 'check (e): nearest a distal link or a contact may come to an edge (0: off)',
     'edge_angle_deg': 'check (e): normal angle from the contact\'s that makes an edge',
+    'spread_window': 'how far the descent may move the spread from its start sample\'s',
     'perturbation_radius': 'how far realised contacts may move and the grasp stay force closure',
     'perturbation_samples': 'perturbed contact sets checked (0: no check)',
     'corrections': 'closings re-aimed by the realised contact error after a failed one',

@@ -106,3 +106,43 @@ def test_squeeze_is_capped_at_a_quarter_of_the_thickness_behind_a_contact():
     depths = realizer._squeeze_depths(np.array([[0.02, 0.0, 0.004], [0.02, 0.0, -0.004]]),
                                       np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]))
     assert_allclose(depths, [0.002, 0.002], atol=3e-4)  # a quarter of 8 mm, not 5 mm
+
+
+def test_descent_keeps_the_spread_near_its_start_so_the_thumb_still_faces_its_contact(
+        manifold):
+    """A blade grasp on the spatula: fingers 1 and 2 on the top face 9 cm apart, the thumb
+    between them underneath. Unbounded, the descent from one of its nearest samples swings the
+    spread (0.16 rad) towards pi, where the thumb's pad turns away from the blade; within
+    ``spread_window`` every start keeps its spread and the thumb does not face away."""
+    from fingertip_grasp_ros.core.hand import BarrettHand
+    mesh = load_object('spatula')
+    cloud = scan_object(mesh)
+    contacts = np.array([[-0.047, 0.019, 0.004], [0.045, -0.005, 0.004],
+                         [-0.023, 0.013, -0.004]])
+    normals = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])
+    _, samples = manifold.nearest(contacts, normals, 6)
+
+    def descents(config):
+        realizer = Realizer(hand, manifold, SurfaceNormals(cloud.points, cloud.normals),
+                            np.zeros(3), 0.5, 0.05, 8, config)
+        for sample in samples:
+            start = manifold.actuated[sample]
+            position, rotation = realizer.align(contacts, normals,
+                                                manifold.pad_positions[sample],
+                                                manifold.pad_normals[sample])
+            position, rotation, actuated = realizer.descend(contacts, normals, position,
+                                                            rotation, start)
+            hand.set_pose(position, rotation.as_quat())
+            hand.set_configuration(actuated[0], actuated[1:])
+            _, pad_normals = hand.pad_frames(in_hand_frame=False)
+            yield start[0], actuated[0], float(pad_normals[2] @ -normals[2])
+
+    with BarrettHand() as hand:
+        hand.load_object(mesh)
+        free = list(descents(RealizationConfig(spread_window=3.15)))
+        bounded = list(descents(RealizationConfig()))
+    swung = [thumb for start, spread, thumb in free if spread - start > 2.0]
+    assert swung and max(swung) < -0.5  # the thumb's pad faces away from the blade
+    window = RealizationConfig().spread_window
+    assert all(abs(spread - start) <= window + 1e-9 for start, spread, _ in bounded)
+    assert all(thumb > -0.2 for _, _, thumb in bounded)
