@@ -71,6 +71,10 @@ planner_node:
     edge_angle_deg: 75.0
     # how far the descent may move the spread from its start sample's; a number in [0, 3.15] rad
     spread_window: 0.5
+    # how far the palm may withdraw along its approach to clear the object; a number in [0, 0.1] m
+    back_off: 0.02
+    # step of that withdrawal; a number in (0, 0.1] m
+    back_off_step: 0.002
     # samples of the reachability manifold; an integer in [10, 1e+07] (read-only)
     reachability_samples: 20000
     # restarts of Algorithm 1 before giving up; an integer in [1, 10000]

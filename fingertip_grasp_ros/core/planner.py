@@ -100,6 +100,8 @@ class PlannerConfig:
     edge_margin: float = RealizationConfig.__dataclass_fields__['edge_margin']
     edge_angle_deg: float = RealizationConfig.__dataclass_fields__['edge_angle_deg']
     spread_window: float = RealizationConfig.__dataclass_fields__['spread_window']
+    back_off: float = RealizationConfig.__dataclass_fields__['back_off']
+    back_off_step: float = RealizationConfig.__dataclass_fields__['back_off_step']
     reachability_samples: int = tunable(20000, 10, 10 ** 7)
     max_rounds: int = tunable(20, 1, 10000)
     time_budget: float = tunable(10.0, 0, 3600, low_open=True, unit='s')

@@ -10,8 +10,10 @@ reachability sample g:
 2. *Descent.* A finite-difference (numerical-gradient) least-squares descent on the palm pose
    and the 4 actuated joints brings the pad centres onto C* and the pad normals against the
    contact normals, within the joint limits and ``spread_window`` of the sample's spread.
-3. *Pre-shape and closing.* Every finger opens by ``preshape_opening`` radians, fingers that
-   still touch the object open further until free, then all fingers close until contact
+3. *Pre-shape and closing.* If the palm or knuckles then touch the object, the palm withdraws
+   along its approach axis (up to ``back_off``), or else the hand goes back to its start.
+   Every finger opens by ``preshape_opening`` radians, fingers that still touch the object
+   open further until free, then all fingers close until contact
    (:meth:`BarrettHand.close_until_contact`, with breakaway). The distal links' touching
    points are the realised contacts C+; the joints the closing started from are the grasp's
    pre-shape, which a robot (and the evaluation) approaches in and closes from.
@@ -143,6 +145,15 @@ class RealizationConfig:
         on one face; 0.5 took the spatula from 8.75 to 6.50 rounds at r1 and 6.60 to 2.80 at
         r2, the mug at r1 from 2.00 to 1.67 (20 and 30 seeds), the bunny and milk box
         unchanged; 0.2 was too tight (10.75 and 12.15). Range [0, 3.15] rad.
+    back_off : float
+        When the descended, pre-shaped hand's palm or knuckles touch the object, how far (m)
+        the palm may withdraw along its approach axis to clear it, keeping the descent's
+        joints, before the attempt falls back to its undescended start. On the bunny at r1 it
+        cleared 5 of 29 such descents and took the mean rounds from 1.83 to 1.60 (60 seeds;
+        1.60 to 1.43 on 40 others), at 10 % longer rounds; the mug unchanged. 0 turns it off.
+        Range [0, 0.1] m.
+    back_off_step : float
+        Step (m) of that withdrawal. Range (0, 0.1] m.
     """
 
     normal_weight: float = tunable(0.02, 0, 1, unit='m')
@@ -164,6 +175,8 @@ class RealizationConfig:
     edge_margin: float = tunable(0.002, 0, 0.05, unit='m')
     edge_angle_deg: float = tunable(75.0, 0, 180, unit='deg')
     spread_window: float = tunable(0.5, 0, 3.15, unit='rad')
+    back_off: float = tunable(0.02, 0, 0.1, unit='m')
+    back_off_step: float = tunable(0.002, 0, 0.1, low_open=True, unit='m')
 
     def __post_init__(self):
         validate_tunables(self)
@@ -322,6 +335,19 @@ class Realizer:
                 flex[finger] = max(flex[finger] - self.config.close_step, 0.0)
         return flex
 
+    def _back_off(self, position, rotation: Rotation):
+        """The palm position, withdrawn along the approach axis in ``back_off_step`` steps up
+        to ``back_off`` metres, at which the pre-shaped hand's palm and knuckles clear the
+        object; None if none does."""
+        approach = rotation.as_matrix()[:, 2]
+        steps = int(round(self.config.back_off / self.config.back_off_step))
+        for step in range(1, steps + 1):
+            withdrawn = position - step * self.config.back_off_step * approach
+            self.hand.set_pose(withdrawn, rotation.as_quat())
+            if self._palm_clear():
+                return withdrawn
+        return None
+
     def _palm_clear(self) -> bool:
         """Palm and knuckles off the object (proximal links are freed by opening)."""
         return not self.hand.object_contacts(0.0, self._palm_links)
@@ -411,7 +437,9 @@ class Realizer:
         position, rotation, actuated = self.descend(contacts, normals, *start, offset=offset)
         self.hand.set_pose(position, rotation.as_quat())
         self.hand.set_configuration(actuated[0], self._preshape(actuated))
-        if not self._palm_clear():  # the descent pushed the hand into the object: undo it
+        if not self._palm_clear():
+            position = self._back_off(position, rotation)
+        if position is None:  # the descent pushed the hand into the object: undo it
             position, rotation, actuated = start
             self.hand.set_pose(position, rotation.as_quat())
         flex = self._open_colliding_fingers(actuated)

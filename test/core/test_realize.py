@@ -146,3 +146,32 @@ def test_descent_keeps_the_spread_near_its_start_so_the_thumb_still_faces_its_co
     window = RealizationConfig().spread_window
     assert all(abs(spread - start) <= window + 1e-9 for start, spread, _ in bounded)
     assert all(thumb > -0.2 for _, _, thumb in bounded)
+
+
+def test_a_palm_pushed_into_the_object_withdraws_along_its_approach_until_clear():
+    """The milk box's side face (x = 0.035) and a hand approaching it along -x: pushed 5 mm
+    past first touching it, the palm withdraws in 2 mm steps to clear it, no further than
+    ``back_off``; with ``back_off`` 0 it does not move (the attempt falls back to its start)."""
+    from fingertip_grasp_ros.core.hand import BarrettHand
+    with BarrettHand() as hand:
+        hand.load_object(load_object('milk_box'))
+        realizer = Realizer(hand, None, None, np.zeros(3), 0.5, 0.05, 8)  # only the hand
+        facing = Rotation.from_rotvec([0.0, -np.pi / 2, 0.0])  # hand z (approach) to -x
+        assert_allclose(facing.as_matrix()[:, 2], [-1.0, 0.0, 0.0], atol=1e-12)
+        hand.set_configuration(0.0, [0.0, 0.0, 0.0])
+
+        def clear_at(x):
+            hand.set_pose([x, 0.0, 0.0], facing.as_quat())
+            return realizer._palm_clear()
+
+        x = 0.5
+        while clear_at(x):
+            x -= 0.001
+        pushed = np.array([x - 0.005, 0.0, 0.0])
+        assert not clear_at(pushed[0])
+        withdrawn = realizer._back_off(pushed, facing)
+        assert withdrawn is not None and clear_at(withdrawn[0])
+        assert_allclose(withdrawn[1:], 0.0, atol=1e-12)  # along the approach axis only
+        assert 0.005 < withdrawn[0] - pushed[0] <= realizer.config.back_off
+        realizer.config = RealizationConfig(back_off=0.0)
+        assert realizer._back_off(pushed, facing) is None
