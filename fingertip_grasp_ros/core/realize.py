@@ -142,7 +142,7 @@ class RealizationConfig:
         How far (radians) the descent may move the spread from its start's. Unbounded, it
         took the spatula's blade grasps (fingers 1 and 2 wrapped round its long edge 8-9 cm
         apart, the thumb between them on the other face) to a spread near pi, all three pads
-        on one face; 0.5 took the spatula from 8.75 to 6.50 rounds at r1 and 6.60 to 2.80 at
+        on one face; 0.5 took the spatula from 8.75 to 6.45 rounds at r1 and 6.60 to 3.15 at
         r2, the mug at r1 from 2.00 to 1.67 (20 and 30 seeds), the bunny and milk box
         unchanged; 0.2 was too tight (10.75 and 12.15). Range [0, 3.15] rad.
     back_off : float
