@@ -113,7 +113,8 @@ def test_descent_keeps_the_spread_near_its_start_so_the_thumb_still_faces_its_co
     """A blade grasp on the spatula: fingers 1 and 2 on the top face 9 cm apart, the thumb
     between them underneath. Unbounded, the descent from one of its nearest samples swings the
     spread (0.16 rad) towards pi, where the thumb's pad turns away from the blade; within
-    ``spread_window`` every start keeps its spread and the thumb does not face away."""
+    ``spread_window`` every start keeps its spread and the thumb does not face away. Each
+    descent starts with the hand where the last one left it, which must not matter."""
     from fingertip_grasp_ros.core.hand import BarrettHand
     mesh = load_object('spatula')
     cloud = scan_object(mesh)
@@ -141,6 +142,10 @@ def test_descent_keeps_the_spread_near_its_start_so_the_thumb_still_faces_its_co
         hand.load_object(mesh)
         free = list(descents(RealizationConfig(spread_window=3.15)))
         bounded = list(descents(RealizationConfig()))
+        hand.set_pose([0.001, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0])
+        again = list(descents(RealizationConfig()))
+    # the descent does not depend on where the hand was left (a millimetre once changed it)
+    assert_allclose(again, bounded, atol=1e-12)
     swung = [thumb for start, spread, thumb in free if spread - start > 2.0]
     assert swung and max(swung) < -0.5  # the thumb's pad faces away from the blade
     window = RealizationConfig().spread_window
