@@ -73,7 +73,7 @@ planner_node:
     spread_window: 0.5
     # how far the palm may withdraw along its approach to clear the object; a number in [0, 0.1] m
     back_off: 0.02
-    # step of that withdrawal; a number in (0, 0.1] m
+    # step of the palm's withdrawal when it touches the object (back_off); a number in (0, 0.1] m
     back_off_step: 0.002
     # samples of the reachability manifold; an integer in [10, 1e+07] (read-only)
     reachability_samples: 20000

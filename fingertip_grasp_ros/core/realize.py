@@ -280,6 +280,7 @@ class Realizer:
 
         Only the joints go through pybullet (forward kinematics in the hand frame); the palm
         pose is applied in numpy, which keeps a residual evaluation at tens of microseconds.
+        The hand is left at the origin, in the last configuration evaluated.
         """
         w = self.config.normal_weight
         lower = np.r_[[-np.inf] * 6, SPREAD_LIMITS[0], [PROXIMAL_LIMITS[0]] * 3]
@@ -336,12 +337,13 @@ class Realizer:
         return flex
 
     def _back_off(self, position, rotation: Rotation):
-        """The palm position, withdrawn along the approach axis in ``back_off_step`` steps up
-        to ``back_off`` metres, at which the pre-shaped hand's palm and knuckles clear the
-        object; None if none does."""
+        """The palm position nearest ``position`` along the approach axis, withdrawn by whole
+        ``back_off_step`` steps up to ``back_off`` metres (none when it is clear already), at
+        which the pre-shaped hand's palm and knuckles clear the object; None if none does.
+        Leaves the hand at the last position tried."""
         approach = rotation.as_matrix()[:, 2]
         steps = int(round(self.config.back_off / self.config.back_off_step))
-        for step in range(1, steps + 1):
+        for step in range(steps + 1):
             withdrawn = position - step * self.config.back_off_step * approach
             self.hand.set_pose(withdrawn, rotation.as_quat())
             if self._palm_clear():
@@ -437,8 +439,7 @@ class Realizer:
         position, rotation, actuated = self.descend(contacts, normals, *start, offset=offset)
         self.hand.set_pose(position, rotation.as_quat())
         self.hand.set_configuration(actuated[0], self._preshape(actuated))
-        if not self._palm_clear():
-            position = self._back_off(position, rotation)
+        position = self._back_off(position, rotation)
         if position is None:  # the descent pushed the hand into the object: undo it
             position, rotation, actuated = start
             self.hand.set_pose(position, rotation.as_quat())

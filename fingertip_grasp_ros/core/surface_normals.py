@@ -20,7 +20,6 @@ class SurfaceNormals:
     ----------
     points, normals : ndarray, shape (N, 3)
         Surface points and their outward unit normals, object frame.
-
     """
 
     def __init__(self, points: np.ndarray, normals: np.ndarray):

@@ -53,7 +53,7 @@ _DESCRIPTIONS = {
     'edge_angle_deg': 'check (e): normal angle from the contact\'s that makes an edge',
     'spread_window': 'how far the descent may move the spread from its start sample\'s',
     'back_off': 'how far the palm may withdraw along its approach to clear the object',
-    'back_off_step': 'step of that withdrawal',
+    'back_off_step': 'step of the palm\'s withdrawal when it touches the object (back_off)',
     'perturbation_radius': 'how far realised contacts may move and the grasp stay force closure',
     'perturbation_samples': 'perturbed contact sets checked (0: no check)',
     'corrections': 'closings re-aimed by the realised contact error after a failed one',
