@@ -1,0 +1,154 @@
+"""Forward kinematics of the Barrett pads in numpy, with their Jacobian in the actuated DoF.
+
+The descent of realisation (:mod:`fingertip_grasp_ros.core.realize`) asks for the pad frames
+tens of thousands of times a plan; through pybullet (reset 8 joints, read 3 link states) each
+costs about 60 microseconds, and finite differences in the 4 joints need 5 per step. Here the
+chains palm -> pad link are read once from the URDF and evaluated in numpy, and the Jacobian is
+analytic (a revolute joint with axis a through o moves a point p by a x (p - o) and turns a
+direction n by a x n), so a step costs one evaluation.
+
+Frames: everything is in the hand frame (``palm_link``). Actuation as in
+:mod:`fingertip_grasp_ros.core.hand`: ``(spread, flex_1, flex_2, flex_3)``, the spread turning
+both spread joints, each distal joint following its proximal one with ratio ``DISTAL_RATIO``.
+"""
+from __future__ import annotations
+
+import xml.etree.ElementTree as ElementTree
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from fingertip_grasp_ros.core.hand import DISTAL_RATIO, FINGERS, default_urdf_path
+
+
+def _joint_origin(joint) -> np.ndarray:
+    """The joint's fixed transform parent -> joint frame, (4, 4)."""
+    origin = joint.find('origin')
+    xyz = [0.0, 0.0, 0.0] if origin is None else [float(v) for v in
+                                                  origin.get('xyz', '0 0 0').split()]
+    rpy = [0.0, 0.0, 0.0] if origin is None else [float(v) for v in
+                                                  origin.get('rpy', '0 0 0').split()]
+    transform = np.eye(4)
+    # URDF's rpy is fixed-axis roll, pitch, yaw: R = Rz(yaw) Ry(pitch) Rx(roll)
+    transform[:3, :3] = Rotation.from_euler('xyz', rpy).as_matrix()
+    transform[:3, 3] = xyz
+    return transform
+
+
+def skew_matrices(vectors: np.ndarray) -> np.ndarray:
+    """Cross-product matrices (..., 3, 3) of vectors (..., 3)."""
+    x, y, z = np.moveaxis(vectors, -1, 0)
+    zero = np.zeros_like(x)
+    return np.stack([np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1),
+                     np.stack([-y, x, zero], -1)], -2)
+
+
+def _cross(first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    """Row-wise cross product (..., 3); np.cross costs several times more on small arrays."""
+    return (first[..., [1, 2, 0]] * second[..., [2, 0, 1]]
+            - first[..., [2, 0, 1]] * second[..., [1, 2, 0]])
+
+
+class PadKinematics:
+    """The three palm -> pad chains of a Barrett URDF, evaluated together.
+
+    Each chain is a sequence of steps "fixed origin, then a turn about an axis"; chains are
+    padded at the palm with identity steps to one length, and fixed joints have a zero axis
+    (no turn), so the three fingers go through the same array operations.
+
+    Parameters
+    ----------
+    urdf_path : str, optional
+        Defaults to :func:`~fingertip_grasp_ros.core.hand.default_urdf_path`.
+    """
+
+    def __init__(self, urdf_path: str | None = None):
+        root = ElementTree.parse(urdf_path or default_urdf_path()).getroot()
+        by_child = {joint.find('child').get('link'): joint for joint in root.iter('joint')}
+        chains = []
+        for finger_index, finger in enumerate(FINGERS):
+            chain, link = [], f'{finger}_pad_link'
+            while link != 'palm_link':
+                joint = by_child[link]
+                chain.append(_step(joint, finger_index))
+                link = joint.find('parent').get('link')
+            chains.append(chain[::-1])
+        length = max(len(chain) for chain in chains)
+        identity = (np.eye(4), np.zeros(3), 0, 0.0)
+        chains = [[identity] * (length - len(chain)) + chain for chain in chains]
+        # [step, finger, ...]
+        self._origin_rotations = np.array([[s[0][:3, :3] for s in steps]
+                                           for steps in zip(*chains)])
+        self._origin_translations = np.array([[s[0][:3, 3] for s in steps]
+                                              for steps in zip(*chains)])
+        self._axes = np.array([[s[1] for s in steps] for steps in zip(*chains)])
+        axis_skew = skew_matrices(self._axes)
+        self._skew, self._skew_squared = axis_skew, axis_skew @ axis_skew
+        self._dofs = np.array([[s[2] for s in steps] for steps in zip(*chains)])
+        self._ratios = np.array([[s[3] for s in steps] for steps in zip(*chains)])
+        # [step, finger, dof]: how much each step turns per unit of each actuated DoF
+        self._dof_weights = np.zeros(self._dofs.shape + (4,))
+        np.put_along_axis(self._dof_weights, self._dofs[..., None], self._ratios[..., None],
+                          axis=-1)
+
+    def pad_frames(self, actuated, with_jacobian: bool = False):
+        """Pad centres and normals in the hand frame for one actuated configuration.
+
+        Parameters
+        ----------
+        actuated : array-like, shape (4,)
+            ``(spread, flex_1, flex_2, flex_3)``, radians, within the joint limits (not
+            clipped here).
+        with_jacobian : bool
+            Also return the derivatives in the 4 actuated DoF.
+
+        Returns
+        -------
+        positions : ndarray, shape (3, 3)
+            Pad centres, one row per finger, hand frame.
+        normals : ndarray, shape (3, 3)
+            Unit pad normals (the pad link's z axis), hand frame.
+        position_jacobian, normal_jacobian : ndarray, shape (3, 3, 4)
+            ``[finger, coordinate, dof]``; only with ``with_jacobian``.
+        """
+        angles = self._ratios * np.asarray(actuated, dtype=float)[self._dofs]
+        turns = (np.eye(3) + np.sin(angles)[..., None, None] * self._skew
+                 + (1.0 - np.cos(angles))[..., None, None] * self._skew_squared)
+        rotation, translation = np.broadcast_to(np.eye(3), (3, 3, 3)), np.zeros((3, 3))
+        axes, points = [], []
+        for step in range(len(angles)):
+            translation = translation + np.einsum('fij,fj->fi', rotation,
+                                                  self._origin_translations[step])
+            rotation = rotation @ self._origin_rotations[step]
+            if with_jacobian:
+                axes.append(np.einsum('fij,fj->fi', rotation, self._axes[step]))
+                points.append(translation)
+            rotation = rotation @ turns[step]
+        positions, normals = translation, rotation[:, :, 2]
+        if not with_jacobian:
+            return positions, normals
+        axes, points = np.array(axes), np.array(points)  # [step, finger, 3]
+        position_rates = _cross(axes, positions - points)
+        normal_rates = _cross(axes, np.broadcast_to(normals, axes.shape))
+        position_jacobian = np.einsum('sfc,sfd->fcd', position_rates, self._dof_weights)
+        normal_jacobian = np.einsum('sfc,sfd->fcd', normal_rates, self._dof_weights)
+        return positions, normals, position_jacobian, normal_jacobian
+
+
+def _step(joint, finger_index: int):
+    """A joint as a chain step: (origin (4, 4), unit axis (3,) or zeros if fixed, the actuated
+    DoF it follows, the ratio it follows with)."""
+    name, kind = joint.get('name'), joint.get('type')
+    if kind == 'fixed':
+        return _joint_origin(joint), np.zeros(3), 0, 0.0
+    if kind != 'revolute':
+        raise ValueError(f'{name}: joint type {kind!r} is not supported')
+    axis = np.array([float(v) for v in joint.find('axis').get('xyz').split()])
+    axis = axis / np.linalg.norm(axis)
+    if name.endswith('_spread_joint'):
+        return _joint_origin(joint), axis, 0, 1.0
+    if name.endswith('_proximal_joint'):
+        return _joint_origin(joint), axis, 1 + finger_index, 1.0
+    if name.endswith('_distal_joint'):
+        return _joint_origin(joint), axis, 1 + finger_index, DISTAL_RATIO
+    raise ValueError(f'{name}: not a spread, proximal or distal joint')
