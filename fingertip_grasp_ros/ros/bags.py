@@ -74,11 +74,9 @@ class ScanSummary:
 
 def circling_directions(views: int, elevation_deg: float = 30.0) -> np.ndarray:
     """``views`` unit directions (object towards camera) around the vertical axis."""
-    azimuth = 2 * np.pi * np.arange(views) / max(views, 1)
-    elevation = np.radians(elevation_deg)
-    return np.column_stack([np.cos(elevation) * np.cos(azimuth),
-                            np.cos(elevation) * np.sin(azimuth),
-                            np.full(views, np.sin(elevation))])
+    from fingertip_grasp_ros.sim.scanner import view_direction
+    return np.array([view_direction(360.0 * k / max(views, 1), elevation_deg)
+                     for k in range(views)]).reshape(-1, 3)
 
 
 def record_scan(mesh, path: str, views: int, *, noise_std: float = 0.0,

@@ -99,6 +99,15 @@ def look_at_rotation(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     return np.column_stack([right, down, forward])
 
 
+def view_direction(azimuth_deg: float, elevation_deg: float) -> np.ndarray:
+    """Unit direction (3,), object frame, from the object towards a camera at ``azimuth_deg``
+    (from +x towards +y about the vertical z) and ``elevation_deg`` above the horizontal.
+    :data:`DEFAULT_VIEW_DIRECTION` is about (-51, 25)."""
+    azimuth, elevation = np.radians(azimuth_deg), np.radians(elevation_deg)
+    return np.array([np.cos(elevation) * np.cos(azimuth), np.cos(elevation) * np.sin(azimuth),
+                     np.sin(elevation)])
+
+
 def view_directions(count: int) -> np.ndarray:
     """``count`` unit directions spread evenly over the sphere (Fibonacci lattice), (count, 3)."""
     k = np.arange(count) + 0.5
@@ -185,11 +194,16 @@ class VirtualDepthSensor:
 
 
 def scan_object(mesh: TriangleMesh, partial: bool = False, noise_std: float = 0.0,
-                rng: np.random.Generator | None = None, frame_id: str = 'object') -> PointCloud:
-    """The cloud the planner sees of ``mesh``: a merged full scan, or one view from
-    :data:`DEFAULT_VIEW_DIRECTION` when ``partial``, with optional noise (metres, along the
-    rays)."""
+                rng: np.random.Generator | None = None, frame_id: str = 'object',
+                view=None) -> PointCloud:
+    """The cloud the planner sees of ``mesh``: a merged full scan, or one view from ``view``
+    (direction (3,), object towards camera; default :data:`DEFAULT_VIEW_DIRECTION`) when
+    ``partial``, with optional noise (metres, along the rays)."""
     sensor = VirtualDepthSensor(mesh)
     if partial:
-        return sensor.partial_cloud(noise_std=noise_std, rng=rng, frame_id=frame_id)
+        direction = DEFAULT_VIEW_DIRECTION if view is None else view
+        return sensor.partial_cloud(direction, noise_std=noise_std, rng=rng,
+                                    frame_id=frame_id)
+    if view is not None:
+        raise ValueError('a view direction applies to a partial (single-view) scan')
     return sensor.full_cloud(noise_std=noise_std, rng=rng, frame_id=frame_id)

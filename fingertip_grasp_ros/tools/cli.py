@@ -24,9 +24,40 @@ def _add_source_arguments(parser: argparse.ArgumentParser) -> None:
                         help='fingertip radius: r1 (11.5 mm), r2 (26 mm) or metres')
     parser.add_argument('--partial', action='store_true',
                         help='plan on a single virtual view of a built-in object')
+    _add_view_argument(parser)
     parser.add_argument('--noise', type=float, default=0.0, metavar='SIGMA',
                         help='Gaussian depth noise in metres along the virtual sensor rays')
     parser.add_argument('--seed', type=int, default=0, help='random seed')
+
+
+def _add_view_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument('--view', type=_view_angles, default=None, metavar='AZ,EL',
+                        help='with --partial: the camera at azimuth AZ and elevation EL, degrees '
+                             '(default -51,25: front right)')
+
+
+def _view_angles(text: str) -> tuple[float, float]:
+    """``AZ,EL`` in degrees, for --view."""
+    try:
+        azimuth, elevation = (float(part) for part in text.split(','))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f'expected AZIMUTH,ELEVATION in degrees (e.g. 90,30), got {text!r}') from None
+    if not (np.isfinite(azimuth) and -90.0 <= elevation <= 90.0):
+        raise argparse.ArgumentTypeError(
+            f'azimuth must be finite and elevation within [-90, 90] degrees, got {text!r}')
+    return azimuth, elevation
+
+
+def _view_direction(args):
+    """The --view direction (3,), or None; refused without --partial."""
+    from fingertip_grasp_ros.sim.scanner import view_direction
+
+    if args.view is None:
+        return None
+    if not args.partial:
+        raise ValueError('--view chooses the camera of a single view: add --partial')
+    return view_direction(*args.view)
 
 
 def _load_source(args):
@@ -37,16 +68,19 @@ def _load_source(args):
 
     rng = np.random.default_rng(args.seed)
     if args.cloud is not None:
-        if args.partial or args.noise:
-            raise ValueError('--partial and --noise apply to built-in objects, not to --cloud')
+        if args.partial or args.noise or args.view is not None:
+            raise ValueError('--partial, --view and --noise apply to built-in objects, '
+                             'not to --cloud')
         return load_cloud(args.cloud, rng=rng), os.path.basename(args.cloud)
     name = args.object or 'bunny'
     if not (args.noise >= 0 and np.isfinite(args.noise)):
         raise ValueError(f'--noise must be a non-negative number of metres, got {args.noise}')
-    label = name + (' (partial view)' if args.partial else '') + \
-        (f' (noise {args.noise * 1000:g} mm)' if args.noise else '')
+    view = _view_direction(args)
+    label = name + (' (partial view)' if args.partial and view is None else '') + \
+        (f' (view from {args.view[0]:g}, {args.view[1]:g} degrees)' if view is not None
+         else '') + (f' (noise {args.noise * 1000:g} mm)' if args.noise else '')
     return scan_object(load_object(name), partial=args.partial, noise_std=args.noise,
-                       rng=rng), label
+                       rng=rng, view=view), label
 
 
 def _command_space(args) -> int:
@@ -178,7 +212,8 @@ def _command_evaluate(args) -> int:
     radii = [name.strip() for name in args.radius.split(',') if name.strip()]
     methods = [name.strip() for name in args.methods.split(',') if name.strip()]
     rows = evaluate.evaluate(objects, radii, args.runs, args.out, methods=methods,
-                             partial=args.partial, noise=args.noise, jobs=args.jobs,
+                             partial=args.partial, view=args.view, noise=args.noise,
+                             jobs=args.jobs,
                              seed=args.seed, friction=args.friction, max_rounds=args.max_rounds,
                              time_budget=args.time_budget, progress=ProgressBar('evaluating'))
     print(evaluate.markdown_table(rows), end='')
@@ -195,6 +230,7 @@ def _command_evaluate(args) -> int:
 
 def _command_demo(args) -> int:
     args.object, args.cloud, args.partial, args.noise = 'bunny', None, False, 0.0
+    args.view = None
     args.image = os.path.join(args.out, 'bunny_grasp.png')
     args.trace = os.path.join(args.out, 'bunny_trace.png')
     args.json = os.path.join(args.out, 'bunny_grasp.json')
@@ -285,6 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument('--noise', type=float, default=0.0, metavar='SIGMA',
                             help='plan on a noisy scan (judged on the perfect object)')
     evaluation.add_argument('--partial', action='store_true', help='plan on a single view')
+    _add_view_argument(evaluation)
     evaluation.add_argument('--jobs', type=int, default=1, help='processes')
     evaluation.add_argument('--seed', type=int, default=0)
     evaluation.add_argument('--out', default='out/evaluation', help='results folder (resumes)')

@@ -40,6 +40,7 @@ class Task:
     run: int
     seed: int
     partial: bool
+    view: tuple | None  # (azimuth, elevation) in degrees of the single view; None: default
     noise: float
     friction: float
     max_rounds: int
@@ -82,16 +83,18 @@ def run_task(task: Task) -> dict:
     """Scan, plan, execute and judge one run; a JSON-ready record."""
     from fingertip_grasp_ros.sim.execute import contact_tolerance, execute_grasp
     from fingertip_grasp_ros.sim.held import held_test
-    from fingertip_grasp_ros.sim.scanner import scan_object
+    from fingertip_grasp_ros.sim.scanner import scan_object, view_direction
 
     (mesh, truth), planner = _resources(task)
+    view = None if task.view is None else view_direction(*task.view)
     if task.noise > 0:  # a fresh noisy scan per run
         scan_rng = np.random.default_rng([task.seed, task.run])
-        cloud = scan_object(mesh, partial=task.partial, noise_std=task.noise, rng=scan_rng)
+        cloud = scan_object(mesh, partial=task.partial, noise_std=task.noise, rng=scan_rng,
+                            view=view)
     else:  # a noise-free scan is the same every run (and the planner's cache then holds)
-        key = ('scan', task.object, task.partial)
+        key = ('scan', task.object, task.partial, task.view)
         if key not in _WORKER:
-            _WORKER[key] = scan_object(mesh, partial=task.partial)
+            _WORKER[key] = scan_object(mesh, partial=task.partial, view=view)
         cloud = _WORKER[key]
     started = time.perf_counter()
     result = planner.plan(cloud, rng=np.random.default_rng([task.seed, task.run, 1]))
@@ -99,7 +102,8 @@ def run_task(task: Task) -> dict:
               'run': task.run, 'units': result.unit_count, 'planned': result.success,
               'rounds': result.rounds, 'time': time.perf_counter() - started,
               'evaluations': result.evaluations, 'budget': task.budget,
-              'reason': result.reason, 'stable': False, 'held': False}
+              'reason': result.reason, 'stable': False, 'held': False,
+              'partial': task.partial, 'view': task.view, 'noise': task.noise}
     # Preparing a cloud (fingertip space, hierarchy, collision surface) happens once per
     # cloud, not per round: it is its own column, and Time/Round is the rounds' time.
     record['prepare_time'] = result.preparation_time
@@ -155,8 +159,20 @@ def _run_all(tasks, jobs: int, out, tick) -> None:
             tick()
 
 
+def _refuse_other_scans(records, path: str, partial: bool, view, noise: float) -> None:
+    """A resumed evaluation must scan as the recorded runs did (records from before the scan
+    settings were recorded are taken as they are)."""
+    asked = {'partial': partial, 'view': None if view is None else list(view), 'noise': noise}
+    for record in records:
+        recorded = {key: record[key] for key in asked if key in record}
+        if recorded and recorded != {key: asked[key] for key in recorded}:
+            raise ValueError(f'{path} holds runs scanned with {recorded}, not {asked}: '
+                             'resume with those settings or choose another --out')
+
+
 def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partial=False,
-             noise=0.0, jobs=1, seed=0, friction=0.5, max_rounds=20, time_budget=10.0,
+             view=None, noise=0.0, jobs=1, seed=0, friction=0.5, max_rounds=20,
+             time_budget=10.0,
              progress=lambda done, total: None) -> list[dict]:
     """Run (or resume) the evaluation; returns the summary rows."""
     from fingertip_grasp_ros.core.fingertip_space import fingertip_radius
@@ -170,14 +186,18 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
         raise ValueError(f'unknown methods {sorted(unknown)}; known: {", ".join(METHODS)}')
     if runs < 1:
         raise ValueError(f'--runs must be at least 1, got {runs}')
+    if view is not None and not partial:
+        raise ValueError('--view chooses the camera of a single view: add --partial')
+    view = None if view is None else tuple(float(angle) for angle in view)
     os.makedirs(out_dir, exist_ok=True)
     path = os.path.join(out_dir, 'runs.jsonl')
     records = _read_records(path)
+    _refuse_other_scans(records, path, partial, view, noise)
     done = {(r['object'], r['radius'], r['method'], r['run']) for r in records}
     total = len(objects) * len(radii) * len(methods) * runs
 
     def tasks_for(method, budgets):
-        return [Task(o, rn, r, method, k, seed, partial, noise, friction, max_rounds,
+        return [Task(o, rn, r, method, k, seed, partial, view, noise, friction, max_rounds,
                      time_budget, budgets.get((o, rn), 0))
                 for o in objects for rn, r in radii.items() for k in range(runs)
                 if (o, rn, method, k) not in done]

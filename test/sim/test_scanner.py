@@ -3,7 +3,8 @@ import pytest
 from numpy.testing import assert_allclose
 
 from fingertip_grasp_ros.core.mesh import make_box
-from fingertip_grasp_ros.sim.scanner import DepthCamera, VirtualDepthSensor
+from fingertip_grasp_ros.sim.scanner import (
+    DEFAULT_VIEW_DIRECTION, DepthCamera, VirtualDepthSensor, scan_object, view_direction)
 
 
 @pytest.fixture(scope='module')
@@ -55,3 +56,18 @@ def test_full_cloud_covers_every_face(box_sensor):
             assert on_face.sum() > 50
             assert np.all(cloud.normals[on_face, axis] * sign > 0.99)
     assert cloud.viewpoint is None
+
+
+def test_view_angles_name_the_camera_direction():
+    assert_allclose(view_direction(90, 30), [0, np.cos(np.radians(30)), 0.5], atol=1e-12)
+    assert_allclose(view_direction(0, 90), [0, 0, 1], atol=1e-12)
+    default = DEFAULT_VIEW_DIRECTION / np.linalg.norm(DEFAULT_VIEW_DIRECTION)
+    assert np.degrees(np.arccos(default @ view_direction(-51, 25))) < 1  # as its docstring says
+
+
+def test_scan_object_takes_the_view_of_a_partial_scan():
+    box = make_box((0.06, 0.08, 0.1))
+    cloud = scan_object(box, partial=True, view=view_direction(0, 0))
+    assert_allclose(cloud.normals.mean(axis=0), [1, 0, 0], atol=1e-6)  # only the +x face
+    with pytest.raises(ValueError, match='partial'):
+        scan_object(box, view=view_direction(0, 0))

@@ -2,6 +2,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from fingertip_grasp_ros.tools.cli import main
 
 
@@ -19,6 +21,20 @@ def test_partial_view_has_fewer_units_than_the_full_cloud(capsys):
         line = capsys.readouterr().out.splitlines()[0]
         return int(line.split(' candidates, ')[1].split()[0])
     assert 0 < units(['--partial']) < units([])
+
+
+def test_view_moves_the_camera_of_a_partial_view(capsys):
+    def camera_line(args):
+        assert main(['space', '--object', 'milk_box', '--radius', 'r2', '--partial'] + args) == 0
+        return capsys.readouterr().out.splitlines()[0]
+    assert camera_line(['--view', '90,30']) != camera_line([])
+    assert 'view from 90, 30 degrees' in camera_line(['--view', '90,30'])
+    for bad in (['--view', '90'], ['--view', '0,95'], ['--view', 'left,up']):
+        with pytest.raises(SystemExit) as exit_info:
+            main(['space', '--object', 'milk_box', '--partial'] + bad)
+        assert exit_info.value.code == 2 and 'AZ,EL' in capsys.readouterr().err
+    assert main(['space', '--object', 'milk_box', '--view', '90,30']) == 2  # no --partial
+    assert 'add --partial' in capsys.readouterr().err
 
 
 def test_bad_input_exits_2_with_one_line(tmp_path, capsys):

@@ -48,6 +48,12 @@ def test_evaluate_writes_tables_and_resumes(tmp_path, capsys, manifold):
     # Resume: nothing to do, the same records, the same table.
     assert main(args[:-1]) == 0
     assert len((out / 'runs.jsonl').read_text().splitlines()) == 6
+    # ... but not with another scan, whose runs would mix with these in one table
+    assert all((r['partial'], r['view'], r['noise']) == (False, None, 0.0) for r in records)
+    capsys.readouterr()
+    assert main(args[:-1] + ['--partial', '--view', '90,30']) == 2
+    assert 'choose another --out' in capsys.readouterr().err
+    assert len((out / 'runs.jsonl').read_text().splitlines()) == 6
 
 
 def test_execution_judges_on_the_true_mesh():
