@@ -21,10 +21,11 @@ import numpy as np
 
 from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
 from fingertip_grasp_ros.sim.objects import load_object
-from fingertip_grasp_ros.sim.scanner import VirtualDepthSensor, scan_object
+from fingertip_grasp_ros.sim.scanner import VirtualDepthSensor, scan_object, view_direction
 
-#: From the side (azimuth 90 degrees) at 30 degrees elevation: circling_directions(8)[2].
-SIDE_VIEW = np.array([0.0, np.cos(np.radians(30)), np.sin(np.radians(30))])
+#: From the side (azimuth 90 degrees) at 30 degrees elevation: circling_directions(8)[2], and
+#: ``--partial --view 90,30`` on the command line.
+SIDE_VIEW = view_direction(90, 30)
 
 
 def run(cloud, radius, plans):

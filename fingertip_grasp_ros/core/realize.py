@@ -87,7 +87,6 @@ def _rotvec_left_jacobian(rotvec: np.ndarray) -> np.ndarray:
             + (angle - np.sin(angle)) / angle ** 3 * (k @ k))
 
 
-
 @dataclass(frozen=True)
 class RealizationConfig:
     """Tunables of realisation.
@@ -285,8 +284,8 @@ class Realizer:
 
         The pads come from :class:`PadKinematics` in the hand frame and the palm pose is
         applied in numpy, so the descent does not touch pybullet (nor depend on where the hand
-        was left): a step costs about 0.1 ms, where finite differences through pybullet's
-        forward kinematics cost 1.5 ms.
+        was left). Under cProfile on the spatula a descent took 51 ms with finite differences
+        through pybullet's forward kinematics, 20 ms so.
         """
         w = self.config.normal_weight
         lower = np.r_[[-np.inf] * 6, SPREAD_LIMITS[0], [PROXIMAL_LIMITS[0]] * 3]
