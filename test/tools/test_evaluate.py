@@ -86,3 +86,16 @@ def test_evaluations_over_all_runs_count_a_failure_as_not_reached():
     assert flat['evaluations_all_runs'] == float('inf')
     table = markdown_table([hfts, flat])
     assert '| 700 |' in table and '| not reached |' in table
+
+
+def test_a_one_view_evaluation_plans_on_the_chosen_view(tmp_path, manifold):
+    """The bunny from the side (``--view 90,30``) shows surfaces a grasp can oppose; the run
+    records the view it planned on, and its cloud is a single view (fewer units)."""
+    out = tmp_path / 'side'
+    args = ['evaluate', '--objects', 'bunny', '--runs', '1', '--radius', 'r2', '--methods',
+            'hfts', '--max-rounds', '10', '--out', str(out), '--partial', '--view', '90,30']
+    assert main(args) == 0
+    record, = [json.loads(line) for line in (out / 'runs.jsonl').read_text().splitlines()]
+    assert (record['partial'], record['view']) == (True, [90.0, 30.0])
+    assert 10 < record['units'] < 100  # the full bunny has 157 at r2
+    assert record['planned'] and record['stable']
