@@ -100,6 +100,32 @@ def _rpy_matrix(rpy) -> np.ndarray:
     return rz @ ry @ rx
 
 
+def object_mesh(name_or_path: str) -> TriangleMesh:
+    """A built-in object (:func:`load_object`), or a mesh file (``.obj .stl .off .gltf .glb
+    .ply``) in metres, centred on its bounding box.
+
+    Raises
+    ------
+    ValueError
+        For an unknown object, or a mesh whose largest side is not an object's size in metres
+        (a file in millimetres, say).
+    FileNotFoundError
+        For a mesh path that does not exist.
+    """
+    from fingertip_grasp_ros.core.cloud import (
+        MAX_OBJECT_EXTENT, MESH_SUFFIXES, MIN_OBJECT_EXTENT)
+
+    if os.path.splitext(name_or_path)[1].lower() not in MESH_SUFFIXES + ('.ply',):
+        return load_object(name_or_path)
+    mesh = load_mesh(name_or_path).centred()
+    size = float(np.max(mesh.extent))
+    if not MIN_OBJECT_EXTENT <= size <= MAX_OBJECT_EXTENT:
+        raise ValueError(f'{name_or_path}: largest side {size:g}, not within '
+                         f'[{MIN_OBJECT_EXTENT}, {MAX_OBJECT_EXTENT}] m; a mesh file must be '
+                         'in metres')
+    return mesh
+
+
 def mesh_from_urdf(urdf_path: str) -> TriangleMesh:
     """The first visual mesh of a URDF, with the scale and origin the URDF gives it."""
     root = ElementTree.parse(urdf_path).getroot()

@@ -313,7 +313,8 @@ def build_parser() -> argparse.ArgumentParser:
     replay.set_defaults(handler=_command_replay)
 
     evaluation = commands.add_parser('evaluate', help="the paper's experiments and baselines")
-    evaluation.add_argument('--objects', default='bunny', help='comma-separated object names')
+    evaluation.add_argument('--objects', default='bunny',
+                            help='comma-separated built-in object names or mesh files (metres)')
     evaluation.add_argument('--runs', type=int, default=100, help='runs per object and radius')
     evaluation.add_argument('--radius', default='r1,r2', help='comma-separated radii')
     evaluation.add_argument('--methods', default='hfts,flat,random',

@@ -61,10 +61,10 @@ def _resources(task: Task):
     from fingertip_grasp_ros.core.hand import BarrettHand
     from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
     from fingertip_grasp_ros.sim.execute import TrueObject
-    from fingertip_grasp_ros.sim.objects import load_object
+    from fingertip_grasp_ros.sim.objects import object_mesh
 
     if ('object', task.object) not in _WORKER:
-        mesh = load_object(task.object)
+        mesh = object_mesh(task.object)
         _WORKER[('object', task.object)] = (mesh, TrueObject(mesh, BarrettHand()))
     key = ('planner', task.radius, task.method, task.budget, task.friction, task.max_rounds,
            task.time_budget)
@@ -176,10 +176,10 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
              progress=lambda done, total: None) -> list[dict]:
     """Run (or resume) the evaluation; returns the summary rows."""
     from fingertip_grasp_ros.core.fingertip_space import fingertip_radius
-    from fingertip_grasp_ros.sim.objects import load_object
+    from fingertip_grasp_ros.sim.objects import object_mesh
 
     for name in objects:
-        load_object(name)  # an unknown object fails here, before any work
+        object_mesh(name)  # an unknown object or a bad mesh file fails here, before any work
     radii = {name: fingertip_radius(name) for name in radii}
     unknown = set(methods) - set(METHODS)
     if unknown:
@@ -346,7 +346,7 @@ def render_examples(records, out_dir: str) -> list[str]:
     """One picture per object and radius: the first stable Algorithm 1 grasp, on the true mesh."""
     from types import SimpleNamespace
 
-    from fingertip_grasp_ros.sim.objects import load_object
+    from fingertip_grasp_ros.sim.objects import object_mesh
     from fingertip_grasp_ros.tools.render import render_grasp
 
     written = []
@@ -361,8 +361,9 @@ def render_examples(records, out_dir: str) -> list[str]:
                                 position=np.array(grasp['pose']['position']),
                                 quat_xyzw=np.array(grasp['pose']['orientation_xyzw']),
                                 contacts=np.array(grasp['contacts']))
-        path = os.path.join(out_dir, f'grasp_{key[0]}_{key[1]}.png')
-        render_grasp(load_object(key[0]), shown, path,
-                     title=f'{key[0]} {key[1]}, run {record["run"]}: Q {grasp["quality"]:.3f}')
+        label = os.path.splitext(os.path.basename(key[0]))[0]  # a mesh file's name
+        path = os.path.join(out_dir, f'grasp_{label}_{key[1]}.png')
+        render_grasp(object_mesh(key[0]), shown, path,
+                     title=f'{label} {key[1]}, run {record["run"]}: Q {grasp["quality"]:.3f}')
         written.append(path)
     return written

@@ -99,3 +99,27 @@ def test_a_one_view_evaluation_plans_on_the_chosen_view(tmp_path, manifold):
     assert (record['partial'], record['view']) == (True, [90.0, 30.0])
     assert 10 < record['units'] < 100  # the full bunny has 157 at r2
     assert record['planned'] and record['stable']
+
+
+def test_a_mesh_file_is_evaluated_like_a_built_in_object(tmp_path, capsys, manifold):
+    from fingertip_grasp_ros.core.mesh import make_box
+    from fingertip_grasp_ros.sim.objects import object_mesh
+
+    box = tmp_path / 'tea_box.obj'
+    with open(box, 'w') as stream:
+        make_box((0.05, 0.07, 0.12)).transformed(translation=[0.3, 0.0, 0.1]).write_obj(stream)
+    assert np.allclose(object_mesh(str(box)).vertices.mean(axis=0), 0, atol=1e-9)  # centred
+    out = tmp_path / 'evaluation'
+    assert main(['evaluate', '--objects', str(box), '--runs', '1', '--radius', 'r2',
+                 '--methods', 'hfts', '--max-rounds', '10', '--out', str(out), '--plot']) == 0
+    record, = [json.loads(line) for line in (out / 'runs.jsonl').read_text().splitlines()]
+    assert record['object'] == str(box) and record['planned'] and record['stable']
+    assert (out / 'grasp_tea_box_r2.png').read_bytes()[:4] == b'\x89PNG'
+
+    millimetres = tmp_path / 'box_mm.obj'
+    with open(millimetres, 'w') as stream:
+        make_box((50.0, 70.0, 120.0)).write_obj(stream)
+    capsys.readouterr()
+    assert main(['evaluate', '--objects', str(millimetres), '--out', str(out / 'mm')]) == 2
+    assert 'must be in metres' in capsys.readouterr().err
+    assert not (out / 'mm' / 'runs.jsonl').exists()
