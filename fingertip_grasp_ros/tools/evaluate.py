@@ -328,7 +328,7 @@ def plot_tolerance(rows, path: str) -> None:
 
     rows = [r for r in rows if r['method'] == 'hfts' and r['tolerance_1r'] != '–']
     figure, ax = plt.subplots(figsize=(max(4, 1.2 * len(rows)), 3.5), dpi=100)
-    labels = [f'{r["object"]}\n{r["radius"]}' for r in rows]
+    labels = [f'{_object_label(r["object"])}\n{r["radius"]}' for r in rows]
     for offset, key, label in ((-0.2, 'tolerance_1r', '1 r'), (0.2, 'tolerance_2r', '2 r')):
         values = [float(r[key].split(' ± ')[0]) for r in rows]
         errors = [float(r[key].split(' ± ')[1].rstrip(' %')) for r in rows]
@@ -340,6 +340,11 @@ def plot_tolerance(rows, path: str) -> None:
     figure.tight_layout()
     figure.savefig(path)
     plt.close(figure)
+
+
+def _object_label(name: str) -> str:
+    """A built-in object's name, or a mesh file's name without folder and suffix."""
+    return os.path.splitext(os.path.basename(name))[0]
 
 
 def render_examples(records, out_dir: str) -> list[str]:
@@ -361,7 +366,7 @@ def render_examples(records, out_dir: str) -> list[str]:
                                 position=np.array(grasp['pose']['position']),
                                 quat_xyzw=np.array(grasp['pose']['orientation_xyzw']),
                                 contacts=np.array(grasp['contacts']))
-        label = os.path.splitext(os.path.basename(key[0]))[0]  # a mesh file's name
+        label = _object_label(key[0])
         path = os.path.join(out_dir, f'grasp_{label}_{key[1]}.png')
         render_grasp(object_mesh(key[0]), shown, path,
                      title=f'{label} {key[1]}, run {record["run"]}: Q {grasp["quality"]:.3f}')
