@@ -213,8 +213,8 @@ def _command_evaluate(args) -> int:
     methods = [name.strip() for name in args.methods.split(',') if name.strip()]
     rows = evaluate.evaluate(objects, radii, args.runs, args.out, methods=methods,
                              partial=args.partial, view=args.view, noise=args.noise,
-                             jobs=args.jobs,
-                             seed=args.seed, friction=args.friction, max_rounds=args.max_rounds,
+                             jobs=args.jobs, seed=args.seed, friction=args.friction,
+                             max_rounds=args.max_rounds,
                              time_budget=args.time_budget, progress=ProgressBar('evaluating'))
     print(evaluate.markdown_table(rows), end='')
     print(f'tables: {os.path.join(args.out, "results.md")}, '
