@@ -143,12 +143,13 @@ def _step(joint, finger_index: int):
         return _joint_origin(joint), np.zeros(3), 0, 0.0
     if kind != 'revolute':
         raise ValueError(f'{name}: joint type {kind!r} is not supported')
-    axis = np.array([float(v) for v in joint.find('axis').get('xyz').split()])
-    axis = axis / np.linalg.norm(axis)
     if name.endswith('_spread_joint'):
-        return _joint_origin(joint), axis, 0, 1.0
-    if name.endswith('_proximal_joint'):
-        return _joint_origin(joint), axis, 1 + finger_index, 1.0
-    if name.endswith('_distal_joint'):
-        return _joint_origin(joint), axis, 1 + finger_index, DISTAL_RATIO
-    raise ValueError(f'{name}: not a spread, proximal or distal joint')
+        dof, ratio = 0, 1.0
+    elif name.endswith('_proximal_joint'):
+        dof, ratio = 1 + finger_index, 1.0
+    elif name.endswith('_distal_joint'):
+        dof, ratio = 1 + finger_index, DISTAL_RATIO
+    else:
+        raise ValueError(f'{name}: not a spread, proximal or distal joint')
+    axis = np.array([float(v) for v in joint.find('axis').get('xyz').split()])
+    return _joint_origin(joint), axis / np.linalg.norm(axis), dof, ratio

@@ -300,24 +300,24 @@ class Realizer:
         base = rotation.as_matrix()
         frames = {}  # the Jacobian is asked at the point the residuals were just evaluated
 
-        def pads(x):
+        def pads_and_turn(x):
+            """The pads (positions, normals and their Jacobians) and the palm's rotation."""
             key = x.tobytes()
             if key not in frames:
                 frames.clear()
-                frames[key] = self.kinematics.pad_frames(x[6:], with_jacobian=True)
+                frames[key] = (*self.kinematics.pad_frames(x[6:], with_jacobian=True),
+                               _rotvec_matrix(x[3:6]) @ base)
             return frames[key]
 
         def residuals(x):
-            pad_positions, pad_normals, _, _ = pads(x)
-            turn = _rotvec_matrix(x[3:6]) @ base
+            pad_positions, pad_normals, _, _, turn = pads_and_turn(x)
             world_pads = pad_positions @ turn.T + (position + x[:3])
             world_normals = pad_normals @ turn.T
             return np.concatenate([(world_pads - aims).ravel(),
                                    w * (world_normals + normals).ravel()])
 
         def jacobian(x):
-            pad_positions, pad_normals, position_rates, normal_rates = pads(x)
-            turn = _rotvec_matrix(x[3:6]) @ base
+            pad_positions, pad_normals, position_rates, normal_rates, turn = pads_and_turn(x)
             left = _rotvec_left_jacobian(x[3:6])
             # d(turn a)/d(rotvec) = -[turn a]x J_l(rotvec); joints turn in the hand frame
             rows = np.zeros((2, 3, 3, 10))  # [position/normal, finger, coordinate, variable]

@@ -172,8 +172,7 @@ def _refuse_other_scans(records, path: str, partial: bool, view, noise: float) -
 
 def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partial=False,
              view=None, noise=0.0, jobs=1, seed=0, friction=0.5, max_rounds=20,
-             time_budget=10.0,
-             progress=lambda done, total: None) -> list[dict]:
+             time_budget=10.0, progress=lambda done, total: None) -> list[dict]:
     """Run (or resume) the evaluation; returns the summary rows."""
     from fingertip_grasp_ros.core.fingertip_space import fingertip_radius
     from fingertip_grasp_ros.sim.objects import object_mesh
