@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from fingertip_grasp_ros.core.reachability import ReachabilityConfig, build_manifold
+from fingertip_grasp_ros.core.reachability import ARRAYS, ReachabilityConfig, build_manifold
 
 
 def main():
@@ -22,8 +22,7 @@ def main():
     manifold = build_manifold(config)
     build_seconds = time.perf_counter() - start
     buffer = io.BytesIO()
-    np.savez(buffer, codes=manifold.codes, actuated=manifold.actuated,
-             pad_positions=manifold.pad_positions, pad_normals=manifold.pad_normals)
+    np.savez(buffer, **{name: getattr(manifold, name) for name in ARRAYS})
     rng = np.random.default_rng(0)
     positions = rng.uniform(-0.08, 0.08, (20000, 3, 3))
     normals = rng.normal(size=(20000, 3, 3))
@@ -37,11 +36,12 @@ def main():
     batched = (time.perf_counter() - start) / 20000
     print(f'machine: {platform.machine()}, {os.cpu_count()} cores, Python '
           f'{platform.python_version()}')
-    print('| samples kept | drawn | build [s] | cache file [MiB] | query, single [µs] | '
-          'query, batched [µs per hypothesis] |')
-    print('|---|---|---|---|---|---|')
-    print(f'| {len(manifold)} | {manifold.tried} | {build_seconds:.1f} | '
-          f'{buffer.tell() / 2 ** 20:.2f} | {single * 1e6:.0f} | {batched * 1e6:.1f} |')
+    print('| configurations kept | drawn | contact samples | build [s] | cache file [MiB] | '
+          'query, single [µs] | query, batched [µs per hypothesis] |')
+    print('|---|---|---|---|---|---|---|')
+    print(f'| {len(manifold.actuated)} | {manifold.tried} | {len(manifold)} | '
+          f'{build_seconds:.1f} | {buffer.tell() / 2 ** 20:.2f} | {single * 1e6:.0f} | '
+          f'{batched * 1e6:.1f} |')
 
 
 if __name__ == '__main__':

@@ -77,6 +77,10 @@ planner_node:
     back_off_step: 0.002
     # samples of the reachability manifold; an integer in [10, 1e+07] (read-only)
     reachability_samples: 20000
+    # tip contacts: normal turned from the pad's towards the finger (0: off); a number in [0, 90] deg (read-only)
+    tip_angle_deg: 45.0
+    # tip contacts: distance ahead of the pad centre along the finger; a number in [0, 0.05] m (read-only)
+    tip_reach: 0.003
     # restarts of Algorithm 1 before giving up; an integer in [1, 10000]
     max_rounds: 20
     # seconds of restarts before giving up; a number in (0, 3600] s

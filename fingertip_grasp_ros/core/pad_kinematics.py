@@ -91,8 +91,9 @@ class PadKinematics:
         np.put_along_axis(self._dof_weights, self._dofs[..., None], self._ratios[..., None],
                           axis=-1)
 
-    def pad_frames(self, actuated, with_jacobian: bool = False):
-        """Pad centres and normals in the hand frame for one actuated configuration.
+    def pad_frames(self, actuated, with_jacobian: bool = False, points=None, directions=None):
+        """Pad centres and normals in the hand frame for one actuated configuration, or other
+        points and directions fixed to the pad links.
 
         Parameters
         ----------
@@ -101,13 +102,17 @@ class PadKinematics:
             clipped here).
         with_jacobian : bool
             Also return the derivatives in the 4 actuated DoF.
+        points : array-like, shape (3, 3), optional
+            One point per finger in its pad link's frame (default: the origin, the pad centre).
+        directions : array-like, shape (3, 3), optional
+            One unit direction per finger in its pad link's frame (default: z, the pad normal).
 
         Returns
         -------
         positions : ndarray, shape (3, 3)
-            Pad centres, one row per finger, hand frame.
+            Pad centres (or ``points``), one row per finger, hand frame.
         normals : ndarray, shape (3, 3)
-            Unit pad normals (the pad link's z axis), hand frame.
+            Unit pad normals (the pad link's z axis, or ``directions``), hand frame.
         position_jacobian, normal_jacobian : ndarray, shape (3, 3, 4)
             ``[finger, coordinate, dof]``; only with ``with_jacobian``.
         """
@@ -115,20 +120,23 @@ class PadKinematics:
         turns = (np.eye(3) + np.sin(angles)[..., None, None] * self._skew
                  + (1.0 - np.cos(angles))[..., None, None] * self._skew_squared)
         rotation, translation = np.broadcast_to(np.eye(3), (3, 3, 3)), np.zeros((3, 3))
-        axes, points = [], []
+        axes, pivots = [], []
         for step in range(len(angles)):
             translation = translation + np.einsum('fij,fj->fi', rotation,
                                                   self._origin_translations[step])
             rotation = rotation @ self._origin_rotations[step]
             if with_jacobian:
                 axes.append(np.einsum('fij,fj->fi', rotation, self._axes[step]))
-                points.append(translation)
+                pivots.append(translation)
             rotation = rotation @ turns[step]
-        positions, normals = translation, rotation[:, :, 2]
+        positions = (translation if points is None else
+                     translation + np.einsum('fij,fj->fi', rotation, points))
+        normals = (rotation[:, :, 2] if directions is None else
+                   np.einsum('fij,fj->fi', rotation, directions))
         if not with_jacobian:
             return positions, normals
-        axes, points = np.array(axes), np.array(points)  # [step, finger, 3]
-        position_rates = _cross(axes, positions - points)
+        axes, pivots = np.array(axes), np.array(pivots)  # [step, finger, 3]
+        position_rates = _cross(axes, positions - pivots)
         normal_rates = _cross(axes, np.broadcast_to(normals, axes.shape))
         position_jacobian = np.einsum('sfc,sfd->fcd', position_rates, self._dof_weights)
         normal_jacobian = np.einsum('sfc,sfd->fcd', normal_rates, self._dof_weights)

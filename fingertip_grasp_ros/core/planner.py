@@ -103,6 +103,8 @@ class PlannerConfig:
     back_off: float = RealizationConfig.__dataclass_fields__['back_off']
     back_off_step: float = RealizationConfig.__dataclass_fields__['back_off_step']
     reachability_samples: int = tunable(20000, 10, 10 ** 7)
+    tip_angle_deg: float = ReachabilityConfig.__dataclass_fields__['tip_angle_deg']
+    tip_reach: float = ReachabilityConfig.__dataclass_fields__['tip_reach']
     max_rounds: int = tunable(20, 1, 10000)
     time_budget: float = tunable(10.0, 0, 3600, low_open=True, unit='s')
     grasp_count: int = tunable(1, 1, 100)
@@ -118,7 +120,8 @@ class PlannerConfig:
         return cls(**{name: value for name, value in asdict(self).items() if name in names})
 
     def reachability_config(self) -> ReachabilityConfig:
-        return ReachabilityConfig(samples=self.reachability_samples)
+        return ReachabilityConfig(samples=self.reachability_samples,
+                                  tip_angle_deg=self.tip_angle_deg, tip_reach=self.tip_reach)
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,15 @@ a kd-tree. For a contact hypothesis C (positions and *outward object* normals, w
 differences equal the pads' since the pad normals are their negatives),
 R(C) = |m_C - m_g| to the nearest sample g, whose joints initialise realisation.
 
+A Barrett finger does not only touch with its pad: on a thin or sharply curved part the
+distal link's front edge touches first, with the object's normal somewhere between the pad's
+normal and the finger's direction. So each configuration is recorded once per *contact mode*,
+every finger touching with its pad centre or with its tip (``tip_reach`` ahead of the pad
+centre along the finger, the normal turned ``tip_angle_deg`` from the pad's towards the
+finger's direction): eight codes a configuration, each kept when its contacts pass the same
+distance and pressing tests. Contact samples are numbered mode-major, mode 0 (all pads) first,
+so with ``tip_angle_deg`` 0 (pads only) a contact sample is its configuration.
+
 The manifold is cached on disk per hand description and sampling settings (see
 :func:`load_or_build_manifold`).
 """
@@ -26,19 +35,25 @@ import os
 import tempfile
 from dataclasses import asdict, dataclass
 
+import itertools
+
 import numpy as np
 from scipy.spatial import cKDTree
 
 from fingertip_grasp_ros.core.hand import (
     BarrettHand, PROXIMAL_LIMITS, SPREAD_LIMITS, coupled_joints, default_urdf_path)
+from fingertip_grasp_ros.core.pad_kinematics import PadKinematics
 from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
 
 _log = logging.getLogger(__name__)
 
 #: Bump when the code or the sampling changes meaning, so old caches are not reused.
-MANIFOLD_FORMAT = 1
+MANIFOLD_FORMAT = 2
 _PAIRS = ((0, 1), (0, 2), (1, 2))
 _PAIR_INDEX = (np.array([i for i, _ in _PAIRS]), np.array([j for _, j in _PAIRS]))
+#: The manifold's arrays, as cached (by name).
+ARRAYS = ('actuated', 'pad_positions', 'pad_normals', 'codes', 'contact_positions',
+           'contact_normals', 'configurations', 'tips')
 
 
 @dataclass(frozen=True)
@@ -57,6 +72,12 @@ class ReachabilityConfig:
         Pads closer than this (metres) cannot hold anything. Range [0, 0.1].
     min_press_cosine : float
         Each pad normal's cosine with the direction to the pads' centroid. Range [-1, 1].
+    tip_angle_deg : float
+        The tip contact's normal, turned from the pad's towards the finger's direction; 0
+        records pad contacts only. Range [0, 90] deg.
+    tip_reach : float
+        The tip contact's distance ahead of the pad centre along the finger (m): the distal
+        link's front edge, 3 mm ahead of the pad centre on our URDF. Range [0, 0.05] m.
     """
 
     samples: int = tunable(20000, 10, 10 ** 7)
@@ -64,9 +85,28 @@ class ReachabilityConfig:
     distance_scale: float = tunable(0.1, 0, 1, low_open=True, unit='m')
     min_pad_distance: float = tunable(0.01, 0, 0.1, unit='m')
     min_press_cosine: float = tunable(0.2, -1, 1)
+    tip_angle_deg: float = tunable(45.0, 0, 90, unit='deg')
+    tip_reach: float = tunable(0.003, 0, 0.05, unit='m')
 
     def __post_init__(self):
         validate_tunables(self)
+
+    @property
+    def contact_modes(self) -> np.ndarray:
+        """Which fingers touch with their tips, one row per mode, shape (modes, 3), bool;
+        mode 0 is all pads."""
+        if self.tip_angle_deg == 0:
+            return np.zeros((1, 3), dtype=bool)
+        return np.array(list(itertools.product([False, True], repeat=3)))
+
+    def contact_frames_in_pads(self, tips) -> tuple[np.ndarray, np.ndarray]:
+        """Contact points and normals in each finger's pad-link frame (x along the finger, z
+        the pad normal) for tip flags ``tips`` (..., 3): shapes (..., 3, 3) each."""
+        tips = np.asarray(tips, dtype=bool)[..., None]
+        angle = np.radians(self.tip_angle_deg)
+        points = np.where(tips, [self.tip_reach, 0.0, 0.0], [0.0, 0.0, 0.0])
+        directions = np.where(tips, [np.sin(angle), 0.0, np.cos(angle)], [0.0, 0.0, 1.0])
+        return points, directions
 
 
 def contact_codes(positions, normals, distance_scale: float) -> np.ndarray:
@@ -97,26 +137,37 @@ def contact_codes(positions, normals, distance_scale: float) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class ReachabilityManifold:
-    """Feasible hand configurations and their codes.
+    """Feasible hand configurations, their contact samples and the samples' codes.
 
     Attributes
     ----------
-    codes : ndarray, shape (K, 6)
     actuated : ndarray, shape (K, 4)
-        ``(spread, flex_1, flex_2, flex_3)`` of each sample, radians.
+        ``(spread, flex_1, flex_2, flex_3)`` of each configuration, radians.
     pad_positions : ndarray, shape (K, 3, 3)
-        Pad centres in the hand frame.
+        Each configuration's pad centres in the hand frame.
     pad_normals : ndarray, shape (K, 3, 3)
-        Pad normals (into the grasp) in the hand frame.
+        Each configuration's pad normals (into the grasp) in the hand frame.
+    codes : ndarray, shape (M, 6)
+        One per contact sample (a configuration in one contact mode).
+    contact_positions, contact_normals : ndarray, shape (M, 3, 3)
+        The contact samples' points and normals (into the grasp), hand frame.
+    configurations : ndarray of int, shape (M,)
+        The configuration (row of :attr:`actuated`) of each contact sample.
+    tips : ndarray of bool, shape (M, 3)
+        Which fingers of each contact sample touch with their tips.
     config : ReachabilityConfig
     tried : int
         Configurations drawn to find the K feasible ones.
     """
 
-    codes: np.ndarray
     actuated: np.ndarray
     pad_positions: np.ndarray
     pad_normals: np.ndarray
+    codes: np.ndarray
+    contact_positions: np.ndarray
+    contact_normals: np.ndarray
+    configurations: np.ndarray
+    tips: np.ndarray
     config: ReachabilityConfig
     tried: int
 
@@ -124,7 +175,12 @@ class ReachabilityManifold:
         object.__setattr__(self, '_tree', cKDTree(self.codes))
 
     def __len__(self) -> int:
+        """Contact samples (what :meth:`query` indexes)."""
         return self.codes.shape[0]
+
+    def joints(self, index: int) -> np.ndarray:
+        """The actuated joints (4,) of contact sample ``index``."""
+        return self.actuated[self.configurations[index]]
 
     def query(self, positions, normals):
         """R and the nearest sample for contact hypotheses.
@@ -141,7 +197,7 @@ class ReachabilityManifold:
         residual : ndarray, shape (...)
             R(C) >= 0, in code units.
         index : ndarray of int, shape (...)
-            The nearest sample, an index into :attr:`actuated`.
+            The nearest contact sample.
         """
         codes = contact_codes(positions, normals, self.config.distance_scale)
         residual, index = self._tree.query(codes)
@@ -166,23 +222,21 @@ class ReachabilityManifold:
         return np.atleast_1d(residuals), np.atleast_1d(indices)
 
 
-def _feasible(hand: BarrettHand, config: ReachabilityConfig):
-    positions, normals = hand.pad_frames()
+def _presses(positions, normals, config: ReachabilityConfig) -> bool:
+    """Contacts (3, 3) that can hold something: apart, each normal turned towards their
+    centroid."""
     for i, j in _PAIRS:
         if np.linalg.norm(positions[i] - positions[j]) < config.min_pad_distance:
-            return None
+            return False
     towards = positions.mean(axis=0) - positions
     towards /= np.maximum(np.linalg.norm(towards, axis=1), 1e-12)[:, None]
-    if np.any(np.einsum('ij,ij->i', normals, towards) < config.min_press_cosine):
-        return None
-    if hand.self_collisions():
-        return None
-    return positions, normals
+    return bool(np.all(np.einsum('ij,ij->i', normals, towards) >= config.min_press_cosine))
 
 
 def build_manifold(config: ReachabilityConfig = ReachabilityConfig(),
                    urdf_path: str | None = None) -> ReachabilityManifold:
-    """Rejection-sample ``config.samples`` feasible configurations (see the module docstring)."""
+    """Rejection-sample ``config.samples`` feasible configurations and record their contact
+    modes (see the module docstring)."""
     rng = np.random.default_rng(config.seed)
     actuated, positions, normals = [], [], []
     tried = 0
@@ -195,15 +249,39 @@ def build_manifold(config: ReachabilityConfig = ReachabilityConfig(),
             spread = rng.uniform(*SPREAD_LIMITS)
             flex = rng.uniform(*PROXIMAL_LIMITS, size=3)
             hand.set_joint_positions(coupled_joints(spread, flex))
-            pads = _feasible(hand, config)
-            if pads is None:
+            pads = hand.pad_frames()
+            if not _presses(*pads, config) or hand.self_collisions():
                 continue
             actuated.append(np.concatenate([[spread], flex]))
             positions.append(pads[0])
             normals.append(pads[1])
-    positions, normals = np.array(positions), np.array(normals)
-    return ReachabilityManifold(contact_codes(positions, normals, config.distance_scale),
-                                np.array(actuated), positions, normals, config, tried)
+        urdf_path = hand.urdf_path
+    actuated, positions, normals = np.array(actuated), np.array(positions), np.array(normals)
+    kinematics = PadKinematics(urdf_path)
+    samples = {'contact_positions': [], 'contact_normals': [], 'configurations': [],
+               'tips': []}
+    modes = config.contact_modes
+    frames = [config.contact_frames_in_pads(tips) for tips in modes]
+    by_mode = [[] for _ in modes]
+    for k, joints in enumerate(actuated):
+        for mode, (points, directions) in enumerate(frames):
+            if mode == 0:  # the pads themselves, checked above
+                by_mode[0].append((positions[k], normals[k], k))
+                continue
+            contact = kinematics.pad_frames(joints, points=points, directions=directions)
+            if _presses(*contact, config):
+                by_mode[mode].append((*contact, k))
+    for mode, kept in enumerate(by_mode):
+        for contact_position, contact_normal, k in kept:
+            samples['contact_positions'].append(contact_position)
+            samples['contact_normals'].append(contact_normal)
+            samples['configurations'].append(k)
+            samples['tips'].append(modes[mode])
+    samples = {name: np.array(value) for name, value in samples.items()}
+    codes = contact_codes(samples['contact_positions'], samples['contact_normals'],
+                          config.distance_scale)
+    return ReachabilityManifold(actuated, positions, normals, codes, config=config,
+                                tried=tried, **samples)
 
 
 def default_cache_dir() -> str:
@@ -243,10 +321,11 @@ def load_or_build_manifold(config: ReachabilityConfig = ReachabilityConfig(),
             with np.load(path, allow_pickle=False) as data:
                 if str(data['key']) != key:
                     raise ValueError('cache key mismatch')
-                manifold = ReachabilityManifold(data['codes'], data['actuated'],
-                                                data['pad_positions'], data['pad_normals'],
-                                                config, int(data['tried']))
-            if len(manifold) != config.samples or manifold.codes.shape[1:] != (6,):
+                manifold = ReachabilityManifold(
+                    config=config, tried=int(data['tried']),
+                    **{name: data[name] for name in ARRAYS})
+            if (len(manifold.actuated) != config.samples or manifold.codes.shape[1:] != (6,)
+                    or len(manifold.configurations) != len(manifold)):
                 raise ValueError('unexpected array shapes')
             return manifold
         except Exception as error:  # any unreadable cache is rebuilt, never fatal
@@ -256,9 +335,8 @@ def load_or_build_manifold(config: ReachabilityConfig = ReachabilityConfig(),
     handle, temporary = tempfile.mkstemp(prefix='.reachability-', suffix='.npz', dir=cache_dir)
     try:
         with os.fdopen(handle, 'wb') as out:
-            np.savez(out, key=np.array(key), codes=manifold.codes, actuated=manifold.actuated,
-                     pad_positions=manifold.pad_positions, pad_normals=manifold.pad_normals,
-                     tried=np.array(manifold.tried))
+            np.savez(out, key=np.array(key), tried=np.array(manifold.tried),
+                     **{name: getattr(manifold, name) for name in ARRAYS})
         os.replace(temporary, path)
     except BaseException:
         if os.path.exists(temporary):

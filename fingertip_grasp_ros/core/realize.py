@@ -278,9 +278,13 @@ class Realizer:
                                              pad_normals[None], self.config.normal_weight)
         return translations[0], Rotation.from_matrix(rotations[0])
 
-    def descend(self, contacts, normals, position, rotation: Rotation, actuated, offset=None):
+    def descend(self, contacts, normals, position, rotation: Rotation, actuated,
+                contact_frames=None, offset=None):
         """Least squares on (palm translation, palm rotation vector, spread, 3 flexions) with
         the analytic Jacobian; returns the improved ``(position, rotation, actuated)``.
+
+        ``contact_frames`` are the touching points and normals (3, 3) each in the pad links'
+        frames (:meth:`ReachabilityConfig.contact_frames_in_pads`; the pads by default).
 
         The pads come from :class:`PadKinematics` in the hand frame and the palm pose is
         applied in numpy, so the descent does not touch pybullet (nor depend on where the hand
@@ -298,6 +302,7 @@ class Realizer:
         lower[6] = max(lower[6], start[6] - self.config.spread_window)
         upper[6] = min(upper[6], start[6] + self.config.spread_window)
         base = rotation.as_matrix()
+        touching = (None, None) if contact_frames is None else contact_frames
         frames = {}  # the Jacobian is asked at the point the residuals were just evaluated
 
         def pads_and_turn(x):
@@ -305,7 +310,7 @@ class Realizer:
             key = x.tobytes()
             if key not in frames:
                 frames.clear()
-                frames[key] = (*self.kinematics.pad_frames(x[6:], with_jacobian=True),
+                frames[key] = (*self.kinematics.pad_frames(x[6:], True, *touching),
                                _rotvec_matrix(x[3:6]) @ base)
             return frames[key]
 
@@ -379,17 +384,20 @@ class Realizer:
         return opened_flex(actuated[1:], self.config.preshape_opening)
 
     def _clear_starts(self, contacts, normals, samples):
-        """The samples whose aligned, pre-shaped hand keeps the palm and knuckles off the
-        object, nearest first: yields ``(position, rotation, actuated)``."""
+        """The contact samples whose aligned, pre-shaped hand keeps the palm and knuckles off
+        the object, nearest first: yields ``(position, rotation, actuated, contact_frames)``
+        (see :meth:`descend`)."""
         manifold = self.manifold
         for index in samples:
-            actuated = manifold.actuated[index]
-            position, rotation = self.align(contacts, normals, manifold.pad_positions[index],
-                                            manifold.pad_normals[index])
+            actuated = manifold.joints(index)
+            position, rotation = self.align(contacts, normals,
+                                            manifold.contact_positions[index],
+                                            manifold.contact_normals[index])
             self.hand.set_pose(position, rotation.as_quat())
             self.hand.set_configuration(actuated[0], self._preshape(actuated))
             if self._palm_clear():
-                yield position, rotation, actuated
+                yield (position, rotation, actuated,
+                       manifold.config.contact_frames_in_pads(manifold.tips[index]))
 
     def realize(self, contacts, normals, first_sample: int | None = None) -> Realization:
         """Realise contact hypothesis C* (see the module docstring).
@@ -453,7 +461,7 @@ class Realizer:
                            float('inf'), joints)
 
     def _attempt(self, contacts, normals, start, offset=None) -> Realization:
-        """Steps 2-4 from one clear start ``(position, rotation, actuated)``, the descent's
+        """Steps 2-4 from one clear start (see :meth:`_clear_starts`), the descent's
         aims moved by ``offset`` (3, 3), metres (step 5)."""
         realised = np.full((3, 3), np.nan)
         outward = np.full((3, 3), np.nan)
@@ -462,7 +470,7 @@ class Realizer:
         self.hand.set_configuration(actuated[0], self._preshape(actuated))
         position = self._back_off(position, rotation)
         if position is None:  # the descent pushed the hand into the object: undo it
-            position, rotation, actuated = start
+            position, rotation, actuated, _ = start
             self.hand.set_pose(position, rotation.as_quat())
         flex = self._open_colliding_fingers(actuated)
         self.hand.set_configuration(actuated[0], flex)

@@ -134,8 +134,8 @@ class GraspObjective:
                                                        config.clearance_candidates)
             if config.clearance_weight > 0:
                 rotations, translations = align_pads(
-                    positions, normals, self.manifold.pad_positions[samples],
-                    self.manifold.pad_normals[samples], config.normal_weight)
+                    positions, normals, self.manifold.contact_positions[samples],
+                    self.manifold.contact_normals[samples], config.normal_weight)
                 intrusion = palm_intrusion(self.obstacle_points, rotations, translations)
             else:
                 intrusion = np.zeros(len(samples))

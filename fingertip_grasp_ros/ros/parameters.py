@@ -18,7 +18,7 @@ from fingertip_grasp_ros.core.planner import PlannerConfig
 from fingertip_grasp_ros.core.tunables import Range
 
 #: Config fields that cannot change at run time (the reachability manifold is built once).
-READ_ONLY = frozenset({'reachability_samples'})
+READ_ONLY = frozenset({'reachability_samples', 'tip_angle_deg', 'tip_reach'})
 
 _DESCRIPTIONS = {
     'fingertip_radius': 'fingertip pad radius r (Barrett r1 = 0.0115, r2 = 0.026)',
@@ -58,6 +58,8 @@ _DESCRIPTIONS = {
     'perturbation_samples': 'perturbed contact sets checked (0: no check)',
     'corrections': 'closings re-aimed by the realised contact error after a failed one',
     'reachability_samples': 'samples of the reachability manifold',
+    'tip_angle_deg': 'tip contacts: normal turned from the pad\'s towards the finger (0: off)',
+    'tip_reach': 'tip contacts: distance ahead of the pad centre along the finger',
     'max_rounds': 'restarts of Algorithm 1 before giving up',
     'time_budget': 'seconds of restarts before giving up',
     'grasp_count': 'k best distinct grasps published on grasp/candidates',

@@ -19,7 +19,7 @@ def manifold():
 
 def test_samples_are_feasible(manifold):
     with BarrettHand() as hand:
-        for k in range(0, len(manifold), 40):
+        for k in range(0, len(manifold.actuated), 40):
             hand.set_joint_positions(coupled_joints(manifold.actuated[k, 0],
                                                     manifold.actuated[k, 1:]))
             assert hand.self_collisions() == []
@@ -27,7 +27,7 @@ def test_samples_are_feasible(manifold):
             assert_allclose(positions, manifold.pad_positions[k], atol=1e-6)
             towards = positions.mean(axis=0) - positions
             assert np.all(np.einsum('ij,ij->i', normals, towards) > 0)
-    assert manifold.tried > len(manifold)  # rejection actually rejected something
+    assert manifold.tried > len(manifold.actuated)  # rejection actually rejected something
 
 
 def test_residual_is_zero_for_the_pads_of_any_sample(manifold):
@@ -100,7 +100,7 @@ def test_two_processes_building_at_once_leave_one_good_cache(tmp_path):
     import sys
     code = ('from fingertip_grasp_ros.core.reachability import *; import sys; '
             'm = load_or_build_manifold(ReachabilityConfig(samples=300, seed=1), '
-            'cache_dir=sys.argv[1]); print(len(m))')
+            'cache_dir=sys.argv[1]); print(len(m.actuated))')
     runs = [subprocess.Popen([sys.executable, '-c', code, str(tmp_path)],
                              stdout=subprocess.PIPE, text=True) for _ in range(2)]
     outputs = [run.communicate(timeout=120)[0] for run in runs]
@@ -108,4 +108,48 @@ def test_two_processes_building_at_once_leave_one_good_cache(tmp_path):
     assert len(list(tmp_path.glob('reachability-*.npz'))) == 1
     assert not list(tmp_path.glob('.reachability-*'))  # no temporary left behind
     assert len(load_or_build_manifold(ReachabilityConfig(samples=300, seed=1),
-                                      cache_dir=str(tmp_path))) == 300
+                                      cache_dir=str(tmp_path)).actuated) == 300
+
+
+def test_tip_contact_samples_touch_with_the_fingers_front_edges(manifold):
+    """Every contact sample is its configuration touching with pads or tips as its flags say,
+    and each can press."""
+    config = manifold.config
+    angle = np.radians(config.tip_angle_deg)
+    tipped = np.flatnonzero(manifold.tips.any(axis=1))
+    assert len(tipped) > len(manifold.actuated)  # most configurations have some tip mode
+    with BarrettHand() as hand:
+        for k in tipped[::97]:
+            joints = manifold.joints(k)
+            hand.set_joint_positions(coupled_joints(joints[0], joints[1:]))
+            for finger, tip in enumerate(manifold.tips[k]):
+                origin, rotation = hand.link_frame(f'f{finger + 1}_pad_link')
+                point = origin + tip * config.tip_reach * rotation[:, 0]
+                normal = (rotation @ [np.sin(angle), 0, np.cos(angle)] if tip
+                          else rotation[:, 2])
+                assert_allclose(manifold.contact_positions[k, finger], point, atol=1e-6)
+                assert_allclose(manifold.contact_normals[k, finger], normal, atol=1e-6)
+            positions, normals = manifold.contact_positions[k], manifold.contact_normals[k]
+            towards = positions.mean(axis=0) - positions
+            towards /= np.linalg.norm(towards, axis=1)[:, None]
+            assert np.all(np.einsum('ij,ij->i', normals, towards) >= config.min_press_cosine)
+
+
+def test_pads_only_is_the_first_mode(manifold):
+    pads = build_manifold(ReachabilityConfig(samples=400, seed=3, tip_angle_deg=0))
+    assert len(pads) == len(pads.actuated) == 400 and not pads.tips.any()
+    assert_allclose(manifold.codes[:400], pads.codes)  # mode 0 numbers the configurations
+    assert_allclose(manifold.configurations[:400], np.arange(400))
+
+
+def test_a_thin_plate_pinch_is_nearer_a_tip_grasp_than_any_pad_grasp(manifold):
+    """An 8 mm plate, fingers 1 and 2 on its top face 5 cm apart, the thumb underneath between
+    them: pads face each other only with the fingers open, 10 cm apart, but the tips meet
+    there."""
+    pads = build_manifold(ReachabilityConfig(samples=400, seed=3, tip_angle_deg=0))
+    contacts = np.array([[0.0, 0.025, 0.004], [0.0, -0.025, 0.004], [0.0, 0.0, -0.004]])
+    normals = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])
+    with_tips, index = manifold.query(contacts, normals)
+    pads_only, _ = pads.query(contacts, normals)
+    assert with_tips < pads_only - 0.2
+    assert manifold.tips[index].any()

@@ -1,7 +1,9 @@
 import numpy as np
 from numpy.testing import assert_allclose
+from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
+from fingertip_grasp_ros.core.reachability import contact_codes
 from fingertip_grasp_ros.core.realize import (
     Realization, RealizationConfig, Realizer, _rotvec_matrix)
 from fingertip_grasp_ros.core.surface_normals import SurfaceNormals
@@ -121,22 +123,26 @@ def test_descent_keeps_the_spread_near_its_start_so_the_thumb_still_faces_its_co
     contacts = np.array([[-0.047, 0.019, 0.004], [0.045, -0.005, 0.004],
                          [-0.023, 0.013, -0.004]])
     normals = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])
-    _, samples = manifold.nearest(contacts, normals, 6)
+    # the nearest pad-contact samples: mode 0 (all pads) numbers the configurations first
+    pads = cKDTree(manifold.codes[:len(manifold.actuated)])
+    _, samples = pads.query(contact_codes(contacts, normals, manifold.config.distance_scale), 6)
+    assert not manifold.tips[samples].any()
 
     def descents(config):
         realizer = Realizer(hand, manifold, SurfaceNormals(cloud.points, cloud.normals),
                             np.zeros(3), 0.5, 0.05, 8, config)
         for sample in samples:
-            start = manifold.actuated[sample]
+            start = manifold.joints(sample)
+            points, directions = manifold.config.contact_frames_in_pads(manifold.tips[sample])
             position, rotation = realizer.align(contacts, normals,
-                                                manifold.pad_positions[sample],
-                                                manifold.pad_normals[sample])
-            position, rotation, actuated = realizer.descend(contacts, normals, position,
-                                                            rotation, start)
+                                                manifold.contact_positions[sample],
+                                                manifold.contact_normals[sample])
+            position, rotation, actuated = realizer.descend(
+                contacts, normals, position, rotation, start, (points, directions))
             hand.set_pose(position, rotation.as_quat())
             hand.set_configuration(actuated[0], actuated[1:])
-            _, pad_normals = hand.pad_frames(in_hand_frame=False)
-            yield start[0], actuated[0], float(pad_normals[2] @ -normals[2])
+            _, thumb_pad = hand.link_frame('f3_pad_link', in_hand_frame=False)
+            yield start[0], actuated[0], float((thumb_pad @ directions[2]) @ -normals[2])
 
     with BarrettHand() as hand:
         hand.load_object(mesh)
@@ -147,7 +153,7 @@ def test_descent_keeps_the_spread_near_its_start_so_the_thumb_still_faces_its_co
     # the descent does not depend on where the hand was left (a millimetre once changed it)
     assert_allclose(again, bounded, atol=1e-12)
     swung = [thumb for start, spread, thumb in free if spread - start > 2.0]
-    assert swung and max(swung) < -0.5  # the thumb's pad faces away from the blade
+    assert swung and max(swung) < -0.5  # the thumb's contact faces away from the blade
     window = RealizationConfig().spread_window
     assert all(abs(spread - start) <= window + 1e-9 for start, spread, _ in bounded)
     assert all(thumb > -0.2 for _, _, thumb in bounded)

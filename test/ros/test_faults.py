@@ -151,7 +151,7 @@ def test_a_corrupted_reachability_cache_is_rebuilt_on_start(ros_context, spin, d
         response = call(driver.plan)
     assert 'planner error' not in response.message, response.message
     assert any('unreadable' in r.getMessage() for r in caplog.records)
-    assert np.load(cached)['codes'].shape == (2000, 6)  # rebuilt and valid
+    assert np.load(cached)['actuated'].shape == (2000, 4)  # rebuilt and valid
 
 
 def test_nothing_non_finite_is_ever_published():

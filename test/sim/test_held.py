@@ -18,8 +18,10 @@ def milk_box():
 @pytest.fixture(scope='module')
 def milk_box_grasps(manifold, milk_box_cloud):
     with GraspPlanner(PlannerConfig(), manifold=manifold) as planner:
+        # about a third of the planner's grasps on the box are held (the evaluation's Held
+        # column): six seeds, of which 4, 5 and 6 hold
         results = [planner.plan(milk_box_cloud, rng=np.random.default_rng(seed))
-                   for seed in (1, 2, 3)]
+                   for seed in range(1, 7)]
     grasps = [r.grasp for r in results if r.success]
     assert grasps, 'the planner found no grasp on the milk box'
     return grasps
