@@ -29,13 +29,12 @@ The manifold is cached on disk per hand description and sampling settings (see
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import logging
 import os
 import tempfile
 from dataclasses import asdict, dataclass
-
-import itertools
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -237,6 +236,7 @@ def build_manifold(config: ReachabilityConfig = ReachabilityConfig(),
                    urdf_path: str | None = None) -> ReachabilityManifold:
     """Rejection-sample ``config.samples`` feasible configurations and record their contact
     modes (see the module docstring)."""
+    urdf_path = urdf_path or default_urdf_path()
     rng = np.random.default_rng(config.seed)
     actuated, positions, normals = [], [], []
     tried = 0
@@ -255,33 +255,23 @@ def build_manifold(config: ReachabilityConfig = ReachabilityConfig(),
             actuated.append(np.concatenate([[spread], flex]))
             positions.append(pads[0])
             normals.append(pads[1])
-        urdf_path = hand.urdf_path
     actuated, positions, normals = np.array(actuated), np.array(positions), np.array(normals)
-    kinematics = PadKinematics(urdf_path)
-    samples = {'contact_positions': [], 'contact_normals': [], 'configurations': [],
-               'tips': []}
+    # contact samples, mode-major: (mode, configuration, contact positions, contact normals)
     modes = config.contact_modes
-    frames = [config.contact_frames_in_pads(tips) for tips in modes]
-    by_mode = [[] for _ in modes]
-    for k, joints in enumerate(actuated):
-        for mode, (points, directions) in enumerate(frames):
-            if mode == 0:  # the pads themselves, checked above
-                by_mode[0].append((positions[k], normals[k], k))
-                continue
+    rows = [(0, k, positions[k], normals[k]) for k in range(len(actuated))]  # checked above
+    kinematics = PadKinematics(urdf_path)
+    for mode, tips in enumerate(modes[1:], start=1):
+        points, directions = config.contact_frames_in_pads(tips)
+        for k, joints in enumerate(actuated):
             contact = kinematics.pad_frames(joints, points=points, directions=directions)
             if _presses(*contact, config):
-                by_mode[mode].append((*contact, k))
-    for mode, kept in enumerate(by_mode):
-        for contact_position, contact_normal, k in kept:
-            samples['contact_positions'].append(contact_position)
-            samples['contact_normals'].append(contact_normal)
-            samples['configurations'].append(k)
-            samples['tips'].append(modes[mode])
-    samples = {name: np.array(value) for name, value in samples.items()}
-    codes = contact_codes(samples['contact_positions'], samples['contact_normals'],
-                          config.distance_scale)
-    return ReachabilityManifold(actuated, positions, normals, codes, config=config,
-                                tried=tried, **samples)
+                rows.append((mode, k, *contact))
+    mode_of, configurations, contact_positions, contact_normals = (
+        np.array(column) for column in zip(*rows))
+    return ReachabilityManifold(
+        actuated, positions, normals,
+        contact_codes(contact_positions, contact_normals, config.distance_scale),
+        contact_positions, contact_normals, configurations, modes[mode_of], config, tried)
 
 
 def default_cache_dir() -> str:

@@ -2,7 +2,9 @@
 contacts, checked in pybullet.
 
 Given synthesised contacts C* (positions and outward normals, fingers 1, 2, 3) and the nearest
-reachability sample g:
+reachability contact sample g (a configuration with each finger touching with its pad or its
+tip, :mod:`~fingertip_grasp_ros.core.reachability`); "pad" below means the point of the finger
+g touches with and its normal:
 
 1. *Alignment.* The hand takes g's joints, and the rigid transform that best maps g's pads onto
    C* (Kabsch on the pad centres plus points ``normal_weight`` metres along the pad normals, so

@@ -186,3 +186,29 @@ def test_a_palm_pushed_into_the_object_withdraws_along_its_approach_until_clear(
         assert 0.005 < withdrawn[0] - pushed[0] <= realizer.config.back_off
         realizer.config = RealizationConfig(back_off=0.0)
         assert realizer._back_off(pushed, facing) is None
+
+
+def test_a_thin_plate_pinch_is_realised_with_the_fingertips(manifold):
+    """The spatula's 8 mm blade pinched, fingers 1 and 2 on top 5 cm apart along it, the thumb
+    underneath between them: the nearest contact sample touches with the tips, and the
+    realised grasp passes every check with each contact on its distal link's front edge."""
+    from fingertip_grasp_ros.core.hand import BarrettHand
+    mesh = load_object('spatula')
+    cloud = scan_object(mesh)
+    contacts = np.array([[0.025, 0.0, 0.004], [-0.025, 0.0, 0.004], [0.0, 0.0, -0.004]])
+    normals = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])
+    _, nearest = manifold.query(contacts, normals)
+    assert manifold.tips[nearest].all()
+    with BarrettHand() as hand:
+        hand.load_object(mesh)
+        realizer = Realizer(hand, manifold, SurfaceNormals(cloud.points, cloud.normals),
+                            np.zeros(3), 0.5, 0.05, 8)
+        outcome = realizer.realize(contacts, normals)
+        assert outcome.success, outcome.reason
+        assert np.all(np.linalg.norm(outcome.contacts - contacts, axis=1) < 0.02)
+        hand.set_pose(outcome.position, outcome.quat_xyzw)
+        hand.set_joint_positions(outcome.joint_positions)
+        for finger, contact in enumerate(outcome.contacts):
+            origin, rotation = hand.link_frame(f'f{finger + 1}_distal_link', in_hand_frame=False)
+            along, _, inward = rotation.T @ (contact - origin)
+            assert along > 0.053 and inward > 0.005  # the 55 mm link's inner front edge
