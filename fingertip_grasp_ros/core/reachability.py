@@ -51,8 +51,7 @@ MANIFOLD_FORMAT = 2
 _PAIRS = ((0, 1), (0, 2), (1, 2))
 _PAIR_INDEX = (np.array([i for i, _ in _PAIRS]), np.array([j for _, j in _PAIRS]))
 #: The manifold's arrays, as cached (by name).
-ARRAYS = ('actuated', 'pad_positions', 'pad_normals', 'codes', 'contact_positions',
-           'contact_normals', 'configurations', 'tips')
+ARRAYS = ('actuated', 'codes', 'contact_positions', 'contact_normals', 'configurations', 'tips')
 
 
 @dataclass(frozen=True)
@@ -142,10 +141,6 @@ class ReachabilityManifold:
     ----------
     actuated : ndarray, shape (K, 4)
         ``(spread, flex_1, flex_2, flex_3)`` of each configuration, radians.
-    pad_positions : ndarray, shape (K, 3, 3)
-        Each configuration's pad centres in the hand frame.
-    pad_normals : ndarray, shape (K, 3, 3)
-        Each configuration's pad normals (into the grasp) in the hand frame.
     codes : ndarray, shape (M, 6)
         One per contact sample (a configuration in one contact mode).
     contact_positions, contact_normals : ndarray, shape (M, 3, 3)
@@ -160,8 +155,6 @@ class ReachabilityManifold:
     """
 
     actuated: np.ndarray
-    pad_positions: np.ndarray
-    pad_normals: np.ndarray
     codes: np.ndarray
     contact_positions: np.ndarray
     contact_normals: np.ndarray
@@ -176,6 +169,16 @@ class ReachabilityManifold:
     def __len__(self) -> int:
         """Contact samples (what :meth:`query` indexes)."""
         return self.codes.shape[0]
+
+    @property
+    def pad_positions(self) -> np.ndarray:
+        """Each configuration's pad centres in the hand frame, (K, 3, 3): mode 0's contacts."""
+        return self.contact_positions[:len(self.actuated)]
+
+    @property
+    def pad_normals(self) -> np.ndarray:
+        """Each configuration's pad normals (into the grasp), hand frame, (K, 3, 3)."""
+        return self.contact_normals[:len(self.actuated)]
 
     def joints(self, index: int) -> np.ndarray:
         """The actuated joints (4,) of contact sample ``index``."""
@@ -269,8 +272,7 @@ def build_manifold(config: ReachabilityConfig = ReachabilityConfig(),
     mode_of, configurations, contact_positions, contact_normals = (
         np.array(column) for column in zip(*rows))
     return ReachabilityManifold(
-        actuated, positions, normals,
-        contact_codes(contact_positions, contact_normals, config.distance_scale),
+        actuated, contact_codes(contact_positions, contact_normals, config.distance_scale),
         contact_positions, contact_normals, configurations, modes[mode_of], config, tried)
 
 
