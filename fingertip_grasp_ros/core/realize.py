@@ -46,7 +46,10 @@ g touches with and its normal:
    the mean rounds from 12.3 to 5.9 and planned 20 of 20 seeds instead of 13, at 0.42
    instead of 0.26 s a round.
 
-Steps 2-5 run from up to ``attempts`` clear starts (nearest samples first).
+Steps 2-5 run from up to ``attempts`` clear starts (nearest samples first) whose descents
+end on different hands: neighbouring samples often descend to one and the same hand, which
+would close to the same failure (on the spatula at r2 the second attempt did so every time,
+and skipping such starts took the mean rounds from 2.70 to 1.80 over 30 seeds).
 """
 from __future__ import annotations
 
@@ -87,6 +90,14 @@ def _rotvec_left_jacobian(rotvec: np.ndarray) -> np.ndarray:
         return np.eye(3) + 0.5 * k
     return (np.eye(3) + (1.0 - np.cos(angle)) / angle ** 2 * k
             + (angle - np.sin(angle)) / angle ** 3 * (k @ k))
+
+
+def _same_pose(first, second, metres=5e-4, radians=5e-3) -> bool:
+    """Whether two descents' ``(position, rotation, actuated)`` are the same hand to within
+    ``metres`` and ``radians``."""
+    return bool(np.max(np.abs(first[0] - second[0])) < metres
+                and (first[1].inv() * second[1]).magnitude() < radians
+                and np.max(np.abs(first[2] - second[2])) < radians)
 
 
 @dataclass(frozen=True)
@@ -423,9 +434,13 @@ class Realizer:
         if residual > self.config.max_residual:
             return self._failure(f'reachability residual {residual:.3g} above '
                                  f'{self.config.max_residual:g}')
-        failures = []
+        failures, descents = [], []
         for start in self._clear_starts(contacts, normals, samples):
-            outcome = self._attempt(contacts, normals, start)
+            descended = self.descend(contacts, normals, *start)
+            if any(_same_pose(descended, other) for other in descents):
+                continue  # the same hand as a start already tried: it would close the same
+            descents.append(descended)
+            outcome = self._attempt(contacts, normals, start, descended=descended)
             outcome = self._correct(contacts, normals, start, outcome)
             if outcome.success:
                 return outcome
@@ -462,12 +477,15 @@ class Realizer:
         return Realization(False, reason, joints, position, quat, nowhere, nowhere, 0.0,
                            float('inf'), joints)
 
-    def _attempt(self, contacts, normals, start, offset=None) -> Realization:
+    def _attempt(self, contacts, normals, start, offset=None, descended=None) -> Realization:
         """Steps 2-4 from one clear start (see :meth:`_clear_starts`), the descent's
-        aims moved by ``offset`` (3, 3), metres (step 5)."""
+        aims moved by ``offset`` (3, 3), metres (step 5); ``descended`` is the descent's
+        outcome when it is known already."""
         realised = np.full((3, 3), np.nan)
         outward = np.full((3, 3), np.nan)
-        position, rotation, actuated = self.descend(contacts, normals, *start, offset=offset)
+        if descended is None:
+            descended = self.descend(contacts, normals, *start, offset=offset)
+        position, rotation, actuated = descended
         self.hand.set_pose(position, rotation.as_quat())
         self.hand.set_configuration(actuated[0], self._preshape(actuated))
         position = self._back_off(position, rotation)

@@ -212,3 +212,37 @@ def test_a_thin_plate_pinch_is_realised_with_the_fingertips(manifold):
             origin, rotation = hand.link_frame(f'f{finger + 1}_distal_link', in_hand_frame=False)
             along, _, inward = rotation.T @ (contact - origin)
             assert along > 0.053 and inward > 0.005  # the 55 mm link's inner front edge
+
+
+def test_starts_whose_descents_land_on_the_same_hand_are_closed_once(manifold):
+    """Neighbouring contact samples often descend to one and the same hand: closing it again
+    would repeat the failure, so each attempt takes a different hand. The hypothesis (the
+    thumb 12 mm off the line of the fingers on the spatula's blade) is not force closure."""
+    from fingertip_grasp_ros.core.hand import BarrettHand
+    from fingertip_grasp_ros.core.realize import _same_pose
+    mesh = load_object('spatula')
+    cloud = scan_object(mesh)
+    contacts = np.array([[0.03, 0.003, -0.004], [-0.03, 0.003, -0.004], [0.0, 0.015, 0.004]])
+    normals = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, -1.0], [0.0, 0.0, 1.0]])
+    with BarrettHand() as hand:
+        hand.load_object(mesh)
+        realizer = Realizer(hand, manifold, SurfaceNormals(cloud.points, cloud.normals),
+                            np.zeros(3), 0.5, 0.05, 8,
+                            RealizationConfig(corrections=0, attempts=3))
+        descents, closed = [], []
+        descend, attempt = realizer.descend, realizer._attempt
+
+        def recording_descend(*args, **kwargs):
+            descents.append(descend(*args, **kwargs))
+            return descents[-1]
+
+        def recording_attempt(*args, descended=None, **kwargs):
+            closed.append(descended)
+            return attempt(*args, descended=descended, **kwargs)
+
+        realizer.descend, realizer._attempt = recording_descend, recording_attempt
+        outcome = realizer.realize(contacts, normals)
+    assert not outcome.success and 'not force closure' in outcome.reason
+    assert len(closed) == 3 and len(descents) > 3  # some starts were skipped
+    for i, first in enumerate(closed):
+        assert all(not _same_pose(first, second) for second in closed[i + 1:])
