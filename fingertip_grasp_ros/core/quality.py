@@ -130,6 +130,27 @@ def l1_quality(positions, inward_normals, centre, friction: float = 0.5,
     return quality if quality > DEGENERATE_TOLERANCE else 0.0
 
 
+def is_force_closure(positions, inward_normals, centre, friction: float = 0.5,
+                     torque_scale: float = 0.1, cone_edges: int = 8) -> bool:
+    """Whether a grasp is force closure, ``l1_quality(...) > 0``, without qhull.
+
+    The origin is inside the wrenches' hull exactly when they span the six dimensions and some
+    strictly positive combination of them is zero; the latter holds exactly when minus their
+    sum is a non-negative combination of them (add 1 to every weight), one small NNLS problem.
+    About 0.06 ms against l1_quality's 1 ms with 8 cone edges; it agrees with
+    ``l1_quality > 0`` but for |Q| within round-off of 0. Parameters are those of
+    :func:`l1_quality` (not checked here).
+    """
+    wrenches = contact_wrenches(positions, inward_normals, centre, friction, torque_scale,
+                                cone_edges)
+    singular = np.linalg.svd(wrenches, compute_uv=False)
+    if singular[-1] <= DEGENERATE_TOLERANCE * singular[0]:
+        return False
+    total = wrenches.sum(axis=0)
+    _, residual = nnls(wrenches.T, -total)
+    return bool(residual <= DEGENERATE_TOLERANCE * np.sqrt(total @ total))
+
+
 def distance_to_hull(points: np.ndarray) -> float:
     """Distance from the origin to the convex hull of ``points`` (m, d); 0 when inside.
 

@@ -46,10 +46,13 @@ g touches with and its normal:
    the mean rounds from 12.3 to 5.9 and planned 20 of 20 seeds instead of 13, at 0.42
    instead of 0.26 s a round.
 
-Steps 2-5 run from up to ``attempts`` clear starts (nearest samples first) whose descents
-end on different hands: neighbouring samples often descend to one and the same hand, which
-would close to the same failure (on the spatula at r2 the second attempt did so every time,
-and skipping such starts took the mean rounds from 2.70 to 1.80 over 30 seeds).
+Steps 2-5 run from up to ``attempts`` clear starts whose descents end on different hands.
+Samples of one contact mode (which fingers touch with their tips) descend to one and the
+same hand, which would close to the same failure: on the spatula at r2 the ten nearest
+samples of 16 did, and the second attempt repeated the first every time. So the starts come
+nearest first but each mode once before any mode again, and a start whose descent ends on a
+hand already tried is skipped (the spatula at r2: 2.70 rounds at 0.28 s a round before, 1.63
+at 0.18 s after, 30 and 60 seeds).
 """
 from __future__ import annotations
 
@@ -92,7 +95,13 @@ def _rotvec_left_jacobian(rotvec: np.ndarray) -> np.ndarray:
             + (angle - np.sin(angle)) / angle ** 3 * (k @ k))
 
 
-def _same_pose(first, second, metres=5e-4, radians=5e-3) -> bool:
+#: The descent stops when an iteration changes the cost or the variables by less than this share:
+#: 1e-4 takes 9 instead of 17 function evaluations on the spatula, whose hands then differ by
+#: well under a millimetre (scipy's default 1e-8 polishes to a micrometre).
+_DESCENT_TOLERANCE = 1e-4
+
+
+def _same_pose(first, second, metres=4e-3, radians=4e-2) -> bool:
     """Whether two descents' ``(position, rotation, actuated)`` are the same hand to within
     ``metres`` and ``radians``."""
     return bool(np.max(np.abs(first[0] - second[0])) < metres
@@ -292,12 +301,14 @@ class Realizer:
         return translations[0], Rotation.from_matrix(rotations[0])
 
     def descend(self, contacts, normals, position, rotation: Rotation, actuated,
-                contact_frames=None, offset=None):
+                contact_frames=None, offset=None, spread_centre=None):
         """Least squares on (palm translation, palm rotation vector, spread, 3 flexions) with
         the analytic Jacobian; returns the improved ``(position, rotation, actuated)``.
 
         ``contact_frames`` are the touching points and normals (3, 3) each in the pad links'
-        frames (:meth:`ReachabilityConfig.contact_frames_in_pads`; the pads by default).
+        frames (:meth:`ReachabilityConfig.contact_frames_in_pads`; the pads by default). The
+        spread stays within ``spread_window`` of ``spread_centre`` (the start's spread by
+        default).
 
         The pads come from :class:`PadKinematics` in the hand frame and the palm pose is
         applied in numpy, so the descent does not touch pybullet (nor depend on where the hand
@@ -312,8 +323,10 @@ class Realizer:
         if offset is not None:
             aims = aims + offset
         start = np.r_[np.zeros(6), np.clip(actuated, lower[6:], upper[6:])]
-        lower[6] = max(lower[6], start[6] - self.config.spread_window)
-        upper[6] = min(upper[6], start[6] + self.config.spread_window)
+        centre = start[6] if spread_centre is None else spread_centre
+        lower[6] = max(lower[6], centre - self.config.spread_window)
+        upper[6] = min(upper[6], centre + self.config.spread_window)
+        start[6] = np.clip(start[6], lower[6], upper[6])
         base = rotation.as_matrix()
         touching = (None, None) if contact_frames is None else contact_frames
         frames = {}  # the Jacobian is asked at the point the residuals were just evaluated
@@ -348,6 +361,7 @@ class Realizer:
 
         solution = least_squares(residuals, start, jac=jacobian, bounds=(lower, upper),
                                  max_nfev=self.config.descent_iterations * len(start),
+                                 ftol=_DESCENT_TOLERANCE, xtol=_DESCENT_TOLERANCE,
                                  x_scale=np.r_[[0.01] * 3, [0.1] * 3, [0.1] * 4])
         x = solution.x
         return position + x[:3], Rotation.from_rotvec(x[3:6]) * rotation, x[6:]
@@ -429,8 +443,10 @@ class Realizer:
         residuals, samples = self.manifold.nearest(contacts, normals,
                                                    self.config.candidate_samples)
         residual = float(residuals[0])
+        samples = [int(i) for i in samples]
         if first_sample is not None:
-            samples = [int(first_sample)] + [int(i) for i in samples if i != first_sample]
+            samples = [int(first_sample)] + [i for i in samples if i != first_sample]
+        samples = self._modes_first(samples)
         if residual > self.config.max_residual:
             return self._failure(f'reachability residual {residual:.3g} above '
                                  f'{self.config.max_residual:g}')
@@ -441,7 +457,7 @@ class Realizer:
                 continue  # the same hand as a start already tried: it would close the same
             descents.append(descended)
             outcome = self._attempt(contacts, normals, start, descended=descended)
-            outcome = self._correct(contacts, normals, start, outcome)
+            outcome = self._correct(contacts, normals, start, outcome, descended)
             if outcome.success:
                 return outcome
             failures.append(outcome)
@@ -452,20 +468,38 @@ class Realizer:
                                  'aligns without the palm or inner links hitting the object')
         return failures[0]
 
-    def _correct(self, contacts, normals, start, outcome: Realization) -> Realization:
+    def _modes_first(self, samples) -> list[int]:
+        """``samples`` reordered so that each contact mode (which fingers touch with their
+        tips) comes in once, nearest first, before any comes again: the descent from samples
+        of one mode ends on one and the same hand (on the spatula at r2 the ten nearest of
+        16 did, and the next mode's was the first different hand)."""
+        seen = {}
+        rank = []
+        for position, index in enumerate(samples):
+            mode = self.manifold.tips[index].tobytes()
+            rank.append((seen.get(mode, 0), position))
+            seen[mode] = seen.get(mode, 0) + 1
+        return [samples[position] for _, position in sorted(rank)]
+
+    def _correct(self, contacts, normals, start, outcome: Realization,
+                 descended) -> Realization:
         """Step 5: re-aim by the closing's contact error, up to ``corrections`` closings. A
         correction after which a finger misses the object is not taken, and the next one
-        tries half the step (large errors otherwise overshoot off the object)."""
+        tries half the step (large errors otherwise overshoot off the object). Each
+        correction's descent starts from the last one taken (``descended``, the start's
+        first), which is near: it converges in fewer steps than from the start."""
         offset = np.zeros((3, 3))
         step = contacts - outcome.contacts
         for _ in range(self.config.corrections):
             if outcome.success or not np.all(np.isfinite(step)):
                 break
-            trial = self._attempt(contacts, normals, start, offset + step)
+            moved = self.descend(contacts, normals, *descended, start[3], offset=offset + step,
+                                 spread_centre=start[2][0])
+            trial = self._attempt(contacts, normals, start, descended=moved)
             if not np.all(np.isfinite(trial.contacts)):
                 step = step / 2
                 continue
-            offset, outcome = offset + step, trial
+            offset, outcome, descended = offset + step, trial, moved
             step = contacts - outcome.contacts
         return outcome
 

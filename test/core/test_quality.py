@@ -4,7 +4,8 @@ from scipy.spatial.transform import Rotation
 
 from scipy.spatial import ConvexHull
 
-from fingertip_grasp_ros.core.quality import contact_wrenches, distance_to_hull, l1_quality
+from fingertip_grasp_ros.core.quality import (
+    contact_wrenches, distance_to_hull, is_force_closure, l1_quality)
 
 
 def equator_grasp(radius=0.05):
@@ -109,3 +110,28 @@ def test_collinear_contacts_are_degenerate_and_give_zero():
     positions = np.array([[0.0, 0, 0], [0.01, 0, 0], [0.02, 0, 0]])
     inward = np.array([[0.0, 1, 0], [0.0, -1, 0], [0.0, 1, 0]])
     assert l1_quality(positions, inward, np.array([0.01, 0, 0]), 0.5, 0.05) == 0.0
+    assert not is_force_closure(positions, inward, np.array([0.01, 0, 0]), 0.5, 0.05)
+
+
+def test_the_force_closure_test_agrees_with_the_quality_s_sign(rng):
+    """Random grasps, nearly collinear ones and plate pinches (the hard cases: tiny Q), at
+    three frictions: is_force_closure is Q > 0 wherever |Q| is not round-off."""
+    verdicts = []
+    for trial in range(900):
+        positions = rng.normal(0, 0.03, (3, 3))
+        if trial % 3 == 1:
+            positions[:, 1:] *= 0.01
+        inward = rng.normal(size=(3, 3))
+        if trial % 3 == 2:  # two faces of an 8 mm plate, normals within a few degrees
+            positions[:, 1] *= 0.1
+            positions[:, 2] = np.sign(rng.normal(size=3)) * 0.004
+            inward = np.column_stack([rng.normal(0, 0.1, (3, 2)), -np.sign(positions[:, 2])])
+        inward /= np.linalg.norm(inward, axis=1)[:, None]
+        centre = positions.mean(axis=0) + rng.normal(0, 0.005, 3)
+        friction = (0.3, 0.5, 1.0)[trial % 5 % 3]
+        quality = l1_quality(positions, inward, centre, friction, 0.05)
+        if abs(quality) > 1e-6:
+            closed = is_force_closure(positions, inward, centre, friction, 0.05)
+            assert closed == (quality > 0), (trial, quality)
+            verdicts.append(closed)
+    assert len(verdicts) > 850 and 40 < sum(verdicts) < len(verdicts) - 40

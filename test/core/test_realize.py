@@ -26,13 +26,20 @@ def _realization(contacts, success=False):
 
 
 def test_contact_correction_re_aims_by_the_error_and_halves_a_step_that_misses():
-    """Step 5 against a stand-in closing whose contacts land 2 cm off in x unless the aim is
-    moved to compensate, and whose finger 3 misses when it is moved more than 3 cm."""
+    """Step 5 against a stand-in descent (whose hand is the aim's offset) and closing, whose
+    contacts land 2 cm off in x unless the aim is moved to compensate, and whose finger 3
+    misses when it is moved more than 3 cm. Each correction's descent starts from the hand
+    of the last one taken."""
     targets = np.array([[0.0, 0.0, 0.0], [0.0, 0.05, 0.0], [0.1, 0.0, 0.0]])
-    aimed = []
+    aimed, started = [], []
 
-    def closing(contacts, normals, start, offset=None):
-        offset = np.zeros((3, 3)) if offset is None else offset
+    def descent(contacts, normals, offset_hand, rotation, actuated, frames, offset=None,
+                spread_centre=None):
+        started.append(offset_hand)
+        return (np.zeros((3, 3)) if offset is None else offset.copy()), None, actuated
+
+    def closing(contacts, normals, start, offset=None, descended=None):
+        offset = descended[0]
         aimed.append(offset.copy())
         landed = contacts + offset + [0.02, 0.0, 0.0]
         if np.linalg.norm(offset[2]) > 0.03:
@@ -41,22 +48,24 @@ def test_contact_correction_re_aims_by_the_error_and_halves_a_step_that_misses()
 
     realizer = object.__new__(Realizer)  # no hand or manifold: only step 5's bookkeeping
     realizer.config = RealizationConfig(corrections=2)
-    realizer._attempt = closing
-    first = closing(targets, None, None)
-    outcome = realizer._correct(targets, None, None, first)
+    realizer.descend, realizer._attempt = descent, closing
+    start = (np.zeros((3, 3)), None, np.zeros(4), None)
+    first = closing(targets, None, start, descended=start[:3])
+    outcome = realizer._correct(targets, None, start, first, start[:3])
     assert outcome.success
     assert_allclose(aimed[-1], np.tile([-0.02, 0.0, 0.0], (3, 1)))
 
     # An error of 4 cm: the full step makes finger 3 miss, half of it is taken instead.
     aimed.clear()
-    targets_far = targets.copy()
-    first = _realization(targets_far + [0.04, 0.0, 0.0])
-    outcome = realizer._correct(targets_far, None, None, first)
+    started.clear()
+    first = _realization(targets + [0.04, 0.0, 0.0])
+    outcome = realizer._correct(targets, None, start, first, start[:3])
     assert_allclose(aimed[0][2], [-0.04, 0.0, 0.0])   # tried, finger 3 missed
     assert_allclose(aimed[1][2], [-0.02, 0.0, 0.0])   # half the step
     assert np.all(np.isfinite(outcome.contacts))       # the missing closing is not returned
+    assert started[0] is start[0] and started[1] is start[0]  # the missed one is not a start
     realizer.config = RealizationConfig(corrections=0)
-    assert realizer._correct(targets, None, None, first) is first
+    assert realizer._correct(targets, None, start, first, start[:3]) is first
 
 
 def test_check_e_refuses_a_finger_lying_over_a_box_edge():
@@ -214,10 +223,31 @@ def test_a_thin_plate_pinch_is_realised_with_the_fingertips(manifold):
             assert along > 0.053 and inward > 0.005  # the 55 mm link's inner front edge
 
 
+def test_starts_take_each_contact_mode_once_nearest_first_before_any_again(manifold):
+    """On a spatula pinch the 16 nearest samples hold several contact modes: the reordered
+    starts are the same samples, each mode's nearest in the order they came, then the rest."""
+    contacts = np.array([[0.03, 0.003, -0.004], [-0.03, 0.003, -0.004], [0.0, 0.003, 0.004]])
+    normals = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, -1.0], [0.0, 0.0, 1.0]])
+    _, nearest = manifold.nearest(contacts, normals, 16)
+    realizer = object.__new__(Realizer)  # only the manifold is needed
+    realizer.manifold = manifold
+    ordered = realizer._modes_first([int(i) for i in nearest])
+    modes = [manifold.tips[i].tobytes() for i in ordered]
+    distinct = len(set(modes))
+    assert sorted(ordered) == sorted(int(i) for i in nearest)
+    assert 1 < distinct < 16
+    assert len(set(modes[:distinct])) == distinct  # every mode once first ...
+    firsts = [next(int(i) for i in nearest if manifold.tips[i].tobytes() == mode)
+              for mode in modes[:distinct]]
+    assert ordered[:distinct] == firsts  # ... by its nearest sample, in the nearest order
+    assert ordered[:distinct] == sorted(firsts, key=list(map(int, nearest)).index)
+
+
 def test_starts_whose_descents_land_on_the_same_hand_are_closed_once(manifold):
     """Neighbouring contact samples often descend to one and the same hand: closing it again
-    would repeat the failure, so each attempt takes a different hand. The hypothesis (the
-    thumb 12 mm off the line of the fingers on the spatula's blade) is not force closure."""
+    would repeat the failure, so each attempt takes a different hand, however many attempts
+    are allowed. The hypothesis (the thumb 12 mm off the line of the fingers on the spatula's
+    blade) is not force closure."""
     from fingertip_grasp_ros.core.hand import BarrettHand
     from fingertip_grasp_ros.core.realize import _same_pose
     mesh = load_object('spatula')
@@ -228,7 +258,7 @@ def test_starts_whose_descents_land_on_the_same_hand_are_closed_once(manifold):
         hand.load_object(mesh)
         realizer = Realizer(hand, manifold, SurfaceNormals(cloud.points, cloud.normals),
                             np.zeros(3), 0.5, 0.05, 8,
-                            RealizationConfig(corrections=0, attempts=3))
+                            RealizationConfig(corrections=0, attempts=16))
         descents, closed = [], []
         descend, attempt = realizer.descend, realizer._attempt
 
@@ -243,6 +273,7 @@ def test_starts_whose_descents_land_on_the_same_hand_are_closed_once(manifold):
         realizer.descend, realizer._attempt = recording_descend, recording_attempt
         outcome = realizer.realize(contacts, normals)
     assert not outcome.success and 'not force closure' in outcome.reason
-    assert len(closed) == 3 and len(descents) > 3  # some starts were skipped
+    # 16 starts of three contact modes: each mode's descents end on one hand, closed once
+    assert len(closed) == 3 and len(descents) > 3
     for i, first in enumerate(closed):
         assert all(not _same_pose(first, second) for second in closed[i + 1:])
