@@ -64,7 +64,7 @@ planner_node:
     # perturbed contact sets checked (0: no check); an integer in [0, 1000]
     perturbation_samples: 16
     # closings re-aimed by the realised contact error after a failed one; an integer in [0, 20]
-    corrections: 5
+    corrections: 4
     # check (e): nearest a distal link or a contact may come to an edge (0: off); a number in [0, 0.05] m
     edge_margin: 0.002
     # check (e): normal angle from the contact's that makes an edge; a number in [0, 180] deg

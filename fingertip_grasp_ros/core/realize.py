@@ -96,8 +96,9 @@ def _rotvec_left_jacobian(rotvec: np.ndarray) -> np.ndarray:
 
 
 #: The descent stops when an iteration changes the cost or the variables by less than this share:
-#: 1e-4 takes 9 instead of 17 function evaluations on the spatula, whose hands then differ by
-#: well under a millimetre (scipy's default 1e-8 polishes to a micrometre).
+#: 1e-4 takes 9 instead of 17 function evaluations on the spatula. Its palm then ends within
+#: 0.2 mm (median) and 0.7 mm (9 in 10) of where scipy's default 1e-8 takes it, the worst of 118
+#: 12 mm off in a flat valley (bunny r1: 0.01, 0.14 and 7.5 mm); the closing decides anyway.
 _DESCENT_TOLERANCE = 1e-4
 
 
@@ -163,8 +164,11 @@ class RealizationConfig:
     corrections : int
         Contact corrections after a failed closing (step 5 of the module docstring). 5
         instead of 2 took the bunny at r1 from 2.25 to 1.60 rounds and the mug from 1.95 to
-        1.80 (40 seeds each), at 0.48 instead of 0.38 s a round; 7 gained nothing more.
-        Range [0, 20].
+        1.80 (40 seeds each), at 0.48 instead of 0.38 s a round; 7 gained nothing more. With
+        distinct second attempts (session 12), 4 took the spatula at r2 from 1.57 to 1.69
+        rounds and 0.19 to 0.16 s a round (100 runs; 3: 2.06 and 0.15 s), the bunny at r1
+        from 1.23 to 1.32 rounds and the spatula at r1 from 1.25 to 1.38 (40 runs), the mug and
+        the milk box unchanged. Range [0, 20].
     edge_margin : float
         Check (e): how near (m) a distal link may come to surface facing away from its contact,
         and (plus the cloud's spacing) the contact to cloud points facing away (0 turns the
@@ -206,7 +210,7 @@ class RealizationConfig:
     attempts: int = tunable(2, 1, 100)
     perturbation_radius: float = tunable(0.003, 0, 0.05, unit='m')
     perturbation_samples: int = tunable(16, 0, 1000)
-    corrections: int = tunable(5, 0, 20)
+    corrections: int = tunable(4, 0, 20)
     edge_margin: float = tunable(0.002, 0, 0.05, unit='m')
     edge_angle_deg: float = tunable(75.0, 0, 180, unit='deg')
     spread_window: float = tunable(0.5, 0, 3.15, unit='rad')
