@@ -222,7 +222,9 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
         _run_all([t for m in methods if m != 'hfts' for t in tasks_for(m, budgets)], jobs, out,
                  tick)
     records = _read_records(path)
-    rows = summarise(records, objects, list(radii), methods)
+    # every method with records here, so a baselines run after Algorithm 1's keeps its rows
+    present = [m for m in METHODS if any(r['method'] == m for r in records)]
+    rows = summarise(records, objects, list(radii), present)
     write_tables(rows, out_dir)
     return rows
 

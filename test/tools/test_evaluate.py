@@ -45,9 +45,12 @@ def test_evaluate_writes_tables_and_resumes(tmp_path, capsys, manifold):
     assert csv_lines[0].startswith('object,radius,method,units,stable_pct') and len(csv_lines) == 4
     assert (out / 'tolerance.png').read_bytes()[:4] == b'\x89PNG'
 
-    # Resume: nothing to do, the same records, the same table.
+    # Resume: nothing to do, the same records, the same table; asked for one method, the
+    # table still holds every method with records there.
     assert main(args[:-1]) == 0
+    assert main(args[:-1] + ['--methods', 'hfts']) == 0
     assert len((out / 'runs.jsonl').read_text().splitlines()) == 6
+    assert (out / 'results.csv').read_text().splitlines() == csv_lines
     # ... but not with another scan, whose runs would mix with these in one table
     assert all((r['partial'], r['view'], r['noise']) == (False, None, 0.0) for r in records)
     capsys.readouterr()
