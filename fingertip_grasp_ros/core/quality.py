@@ -137,7 +137,7 @@ def is_force_closure(positions, inward_normals, centre, friction: float = 0.5,
     The origin is inside the wrenches' hull exactly when they span the six dimensions and some
     strictly positive combination of them is zero; the latter holds exactly when minus their
     sum is a non-negative combination of them (add 1 to every weight), one small NNLS problem.
-    About 0.06 ms against l1_quality's 1 ms with 8 cone edges; it agrees with
+    About 0.08 ms against l1_quality's 1.06 ms with 8 cone edges; it agrees with
     ``l1_quality > 0`` but for |Q| within round-off of 0. Parameters are those of
     :func:`l1_quality` (not checked here).
     """
