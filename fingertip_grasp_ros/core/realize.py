@@ -477,12 +477,12 @@ class Realizer:
         tips) comes in once, nearest first, before any comes again: the descent from samples
         of one mode ends on one and the same hand (on the spatula at r2 the ten nearest of
         16 did, and the next mode's was the first different hand)."""
-        seen = {}
-        rank = []
+        seen, rank = {}, []
         for position, index in enumerate(samples):
             mode = self.manifold.tips[index].tobytes()
-            rank.append((seen.get(mode, 0), position))
-            seen[mode] = seen.get(mode, 0) + 1
+            earlier = seen.get(mode, 0)
+            rank.append((earlier, position))
+            seen[mode] = earlier + 1
         return [samples[position] for _, position in sorted(rank)]
 
     def _correct(self, contacts, normals, start, outcome: Realization,
@@ -515,14 +515,12 @@ class Realizer:
         return Realization(False, reason, joints, position, quat, nowhere, nowhere, 0.0,
                            float('inf'), joints)
 
-    def _attempt(self, contacts, normals, start, offset=None, descended=None) -> Realization:
-        """Steps 2-4 from one clear start (see :meth:`_clear_starts`), the descent's
-        aims moved by ``offset`` (3, 3), metres (step 5); ``descended`` is the descent's
-        outcome when it is known already."""
+    def _attempt(self, contacts, normals, start, descended) -> Realization:
+        """Steps 3-4 from one clear start (see :meth:`_clear_starts`) with the hand its
+        descent (step 2, aims moved by any correction of step 5) ended on, ``descended`` =
+        ``(position, rotation, actuated)``; the start is where the hand falls back to."""
         realised = np.full((3, 3), np.nan)
         outward = np.full((3, 3), np.nan)
-        if descended is None:
-            descended = self.descend(contacts, normals, *start, offset=offset)
         position, rotation, actuated = descended
         self.hand.set_pose(position, rotation.as_quat())
         self.hand.set_configuration(actuated[0], self._preshape(actuated))
