@@ -91,6 +91,8 @@ planner_node:
     obstacle_voxel: 0.01
     # spacing of the cloud points the collision surface is made of; a number in [0.001, 0.05] m
     surface_spacing: 0.003
+    # largest quadric error (area-weighted squared distance) an edge collapse of the collision surface may add (0: no simplification); a number in [0, 1e-08] m^4
+    surface_decimation: 1.0e-11
     # plan every new cloud as it arrives (latest wins)
     auto_plan: true
     # seconds a plan may take before it stops with a timeout; a number in (0, 3600] s

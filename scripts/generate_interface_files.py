@@ -13,7 +13,12 @@ BEGIN, END = '<!-- parameters: begin -->', '<!-- parameters: end -->'
 
 
 def shown(value) -> str:
-    return ('true' if value else 'false') if isinstance(value, bool) else repr(value)
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    text = repr(value)
+    if isinstance(value, float) and 'e' in text and '.' not in text:
+        text = text.replace('e', '.0e')  # YAML 1.1 reads 1e-11 as a string, 1.0e-11 as a float
+    return text
 
 
 def main() -> None:

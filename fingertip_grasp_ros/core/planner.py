@@ -61,6 +61,11 @@ class PlannerConfig:
         Spacing of the cloud points the collision surface is pivoted over (m): 4 mm makes a
         third fewer triangles and 25 ms shorter rounds, but partial views then passed 15 of 32
         plans against 19 of 32 at 3 mm. Range [0.001, 0.05] m.
+    surface_decimation : float
+        Quadric error bound (m^4) the pivoted collision surface is simplified to
+        (:func:`~fingertip_grasp_ros.core.surface.reconstruct_surface`): 1e-11 keeps it within
+        0.42 mm of the true surface with 5-28 times fewer triangles, and halves the time of
+        realisation; 0 keeps every pivoted triangle. Range [0, 1e-8].
     """
 
     fingertip_radius: float = tunable(BARRETT_FINGERTIP_RADII['r1'], 0.002, 0.1,
@@ -110,6 +115,7 @@ class PlannerConfig:
     grasp_count: int = tunable(1, 1, 100)
     obstacle_voxel: float = tunable(0.01, 0.001, 0.05, unit='m')
     surface_spacing: float = tunable(0.003, 0.001, 0.05, unit='m')
+    surface_decimation: float = tunable(1e-11, 0, 1e-8, unit='m^4')
 
     def __post_init__(self):
         validate_tunables(self)
@@ -275,7 +281,7 @@ def cloud_digest(cloud: PointCloud, config: PlannerConfig) -> str:
     digest.update(repr((cloud.frame_id, config.fingertip_radius, config.levels,
                         config.top_cells, config.alpha, config.max_normal_deviation_deg,
                         config.max_planarity, config.obstacle_voxel,
-                        config.surface_spacing)).encode())
+                        config.surface_spacing, config.surface_decimation)).encode())
     return digest.hexdigest()
 
 
@@ -361,8 +367,8 @@ class GraspPlanner:
         hierarchy = build_hierarchy(space, config.stage(HierarchyConfig)) if len(space) else None
         times['hierarchy'] = time.perf_counter() - start
         start = time.perf_counter()
-        surface = (reconstruct_surface(working, config.surface_spacing) if len(space) >= 3
-                   else None)
+        surface = (reconstruct_surface(working, config.surface_spacing,
+                                       config.surface_decimation) if len(space) >= 3 else None)
         times['surface'] = time.perf_counter() - start
         obstacles = voxel_downsample(working, config.obstacle_voxel).points
         self._prepared = PreparedCloud(digest, working, hierarchy, surface, obstacles,

@@ -65,6 +65,8 @@ _DESCRIPTIONS = {
     'grasp_count': 'k best distinct grasps published on grasp/candidates',
     'obstacle_voxel': 'spacing of the object points for the palm clearance',
     'surface_spacing': 'spacing of the cloud points the collision surface is made of',
+    'surface_decimation': 'largest quadric error (area-weighted squared distance) an edge '
+                          'collapse of the collision surface may add (0: no simplification)',
 }
 
 
