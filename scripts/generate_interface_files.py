@@ -13,9 +13,11 @@ BEGIN, END = '<!-- parameters: begin -->', '<!-- parameters: end -->'
 
 
 def shown(value) -> str:
-    if isinstance(value, bool):
-        return 'true' if value else 'false'
-    text = repr(value)
+    return ('true' if value else 'false') if isinstance(value, bool) else repr(value)
+
+
+def in_yaml(value) -> str:
+    text = shown(value)
     if isinstance(value, float) and 'e' in text and '.' not in text:
         text = text.replace('e', '.0e')  # YAML 1.1 reads 1e-11 as a string, 1.0e-11 as a float
     return text
@@ -30,7 +32,7 @@ def main() -> None:
     for name, default, descriptor in parameter_declarations():
         text, _, valid = descriptor.description.partition('; ')
         read_only = ' (read-only)' if descriptor.read_only else ''
-        lines += [f'    # {descriptor.description}{read_only}', f'    {name}: {shown(default)}']
+        lines += [f'    # {descriptor.description}{read_only}', f'    {name}: {in_yaml(default)}']
         rows.append(f'| `{name}` | {KINDS[descriptor.type]} | `{shown(default)}` | '
                     f'{valid or "true / false"} | {text}{read_only} |')
     (ROOT / 'config' / 'planner.yaml').write_text('\n'.join(lines) + '\n')

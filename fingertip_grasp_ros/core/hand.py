@@ -148,7 +148,7 @@ class BarrettHand:
         self._joints = [self._joint_index[name] for name in JOINT_NAMES]
         self._pads = [self._link_index[f'{f}_pad_link'] for f in FINGERS]
         self._link_names = {index: name for name, index in self._link_index.items()}
-        self._joint_values = np.zeros(len(JOINT_NAMES))
+        self._joint_values = np.full(len(JOINT_NAMES), np.nan)  # unknown: the first set resets all
         self.set_joint_positions(coupled_joints(0.0, np.zeros(3)))
         self.set_pose(np.zeros(3), (0.0, 0.0, 0.0, 1.0))
         # Link pairs checked for self-collision (links of different fingers, distal-palm).
@@ -188,9 +188,10 @@ class BarrettHand:
         if values.shape != (len(JOINT_NAMES),) or not np.all(np.isfinite(values)):
             raise ValueError(f'joint values must be 8 finite numbers, got {values!r}')
         values = np.clip(values, _JOINT_LOWER, _JOINT_UPPER)
-        for index, value in zip(self._joints, values):
-            pybullet.resetJointState(self._body, index, float(value),
-                                     physicsClientId=self._client)
+        # Only the joints that move: a closing finger changes 2 of the 8, many times a round.
+        for index, value, old in zip(self._joints, values.tolist(), self._joint_values.tolist()):
+            if value != old:
+                pybullet.resetJointState(self._body, index, value, physicsClientId=self._client)
         self._joint_values = values
 
     def set_configuration(self, spread: float, flex) -> None:
