@@ -197,8 +197,9 @@ class Grasp:
         }
 
 
-#: The :attr:`PlanResult.times` entries of :meth:`GraspPlanner.prepare`, once per cloud.
-PREPARATION_STAGES = ('fingertip_space', 'hierarchy', 'surface')
+#: The :attr:`PlanResult.times` entries of the once-per-cloud work: those of
+#: :meth:`GraspPlanner.prepare`, and ``collision_object``, giving pybullet the surface.
+PREPARATION_STAGES = ('fingertip_space', 'hierarchy', 'surface', 'collision_object')
 
 
 @dataclass
@@ -415,12 +416,16 @@ class GraspPlanner:
             result.times['total'] = time.perf_counter() - started
             return result
 
+        start = time.perf_counter()
         if self._loaded_surface is not prepared.surface:
             # pybullet does not free a removed concave mesh's memory: a fresh client per new
             # surface keeps a long-running node's memory flat.
             self.close()
             self.hand.load_object(prepared.surface)
             self._loaded_surface = prepared.surface
+            result.times['collision_object'] = time.perf_counter() - start
+        else:
+            result.times['collision_object'] = 0.0
         search_config = config.stage(SearchConfig)
         objective = GraspObjective(hierarchy, self.manifold, search_config,
                                    prepared.obstacle_points)

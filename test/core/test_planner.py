@@ -60,7 +60,9 @@ def test_same_seed_same_grasp_and_cached_preparation(planner, milk_box_cloud, mi
     again = planner.plan(milk_box_cloud, rng=np.random.default_rng(3))
     assert again.times['fingertip_space'] == 0 and again.times['surface'] == 0  # cached
     assert again.preparation_time == 0 < milk_box_result.preparation_time
-    assert set(planner.prepare(milk_box_cloud)[0].times) == set(PREPARATION_STAGES)
+    assert again.times['collision_object'] == 0  # the surface pybullet has is this cloud's
+    assert set(planner.prepare(milk_box_cloud)[0].times) | {'collision_object'} == set(
+        PREPARATION_STAGES)
     assert_allclose(again.grasp.joint_positions, milk_box_result.grasp.joint_positions)
     assert_allclose(again.grasp.position, milk_box_result.grasp.position)
 
