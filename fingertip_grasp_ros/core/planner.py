@@ -58,9 +58,10 @@ class PlannerConfig:
         the points of 6 mm on the bunny (1 000 against 3 000) at the same success rate, and
         the exact collision check in realisation has the last word. Range [0.001, 0.05] m.
     surface_spacing : float
-        Spacing of the cloud points the collision surface is pivoted over (m): 4 mm makes a
-        third fewer triangles and 25 ms shorter rounds, but partial views then passed 15 of 32
-        plans against 19 of 32 at 3 mm. Range [0.001, 0.05] m.
+        Spacing of the cloud points the collision surface is pivoted over (m): before the
+        surface was simplified, 4 mm made a third fewer triangles and 25 ms shorter rounds, but
+        partial views then passed 15 of 32 plans against 19 of 32 at 3 mm. Range
+        [0.001, 0.05] m.
     surface_decimation : float
         Quadric error bound (m^4) the pivoted collision surface is simplified to
         (:func:`~fingertip_grasp_ros.core.surface.reconstruct_surface`): 1e-11 keeps it within

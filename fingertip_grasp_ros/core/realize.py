@@ -447,13 +447,13 @@ class Realizer:
         residuals, samples = self.manifold.nearest(contacts, normals,
                                                    self.config.candidate_samples)
         residual = float(residuals[0])
+        if residual > self.config.max_residual:
+            return self._failure(f'reachability residual {residual:.3g} above '
+                                 f'{self.config.max_residual:g}')
         samples = [int(i) for i in samples]
         if first_sample is not None:
             samples = [int(first_sample)] + [i for i in samples if i != first_sample]
         samples = self._modes_first(samples)
-        if residual > self.config.max_residual:
-            return self._failure(f'reachability residual {residual:.3g} above '
-                                 f'{self.config.max_residual:g}')
         failures, descents = [], []
         for start in self._clear_starts(contacts, normals, samples):
             descended = self.descend(contacts, normals, *start)
