@@ -1,15 +1,14 @@
-"""planner_node latency and memory: 640x480 organised partial views of the bunny.
+"""planner_node latency and memory: 640x480 organised tabletop frames.
 
     .venv/bin/python bench/node_latency_bench.py [--clouds 200] [--latency-runs 20]
 
 Latency: the node (auto_plan on) and a publisher share one process and one rclpy context, so
 a 3.7 MB cloud is delivered whole (see msg_docs, "Large clouds"); we time from publishing a
-cloud to receiving the grasp/pose stamped with it, one cloud at a time, over 8 views circling
-the bunny. Memory: resident set size of the process while 200 clouds are published at 5 Hz
+cloud to receiving the grasp/pose stamped with it, one cloud at a time, over the frames of
+bench_support.tabletop_frames (four objects standing on a table, each from two sides). Memory: resident set size of the process while 200 clouds are published at 5 Hz
 (faster than planning: most are dropped, latest wins).
 
-Planner settings: friction 1.0 (a single view of the bunny has almost no force-closure triple
-at mu = 0.5, see README), everything else default.
+Planner settings: the defaults.
 """
 import argparse
 import os
@@ -23,12 +22,9 @@ from rclpy.qos import qos_profile_sensor_data
 from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import PointCloud2
 
-from bench_support import rss_mib, spin_in_process, wait_for_subscriber
-from fingertip_grasp_ros.sim.scanner import circling_directions
+from bench_support import rss_mib, spin_in_process, tabletop_frames, wait_for_subscriber
 from fingertip_grasp_ros.ros.planner_node import RESULT_QOS, PlannerNode
-from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_ros_message
-from fingertip_grasp_ros.sim.objects import load_object
-from fingertip_grasp_ros.sim.scanner import VirtualDepthSensor
+from fingertip_grasp_ros.ros.pointcloud2 import to_ros_message
 
 
 
@@ -37,15 +33,12 @@ def main():
     parser.add_argument('--clouds', type=int, default=200)
     parser.add_argument('--latency-runs', type=int, default=16)
     args = parser.parse_args()
-    sensor = VirtualDepthSensor(load_object('bunny'))
-    views = [sensor.view(d, rng=np.random.default_rng(0)) for d in circling_directions(8)]
-    packed = [pack_cloud(v.points_optical().reshape(-1, 3), organized_shape=(480, 640))
-              for v in views]
+    packed = tabletop_frames()
 
     context = rclpy.Context()
     rclpy.init(context=context)
     node = PlannerNode(context=context, parameter_overrides=[
-        Parameter('friction', value=1.0), Parameter('seed', value=0)])
+        Parameter('seed', value=0)])
     driver = rclpy.create_node('bench_driver', context=context)
     executor = spin_in_process(context, node, driver)
     publisher = driver.create_publisher(PointCloud2, 'points', qos_profile_sensor_data)

@@ -3,11 +3,12 @@
     .venv/bin/python bench/soak_bench.py [--minutes 10] [--clients 3] [--rate 30]
 
 One process, one rclpy context (so 3.7 MB organised clouds arrive whole; msg_docs, "Large
-clouds"): the node with auto_plan on, a publisher of 640x480 organised partial views of the
-bunny cycling over 8 views, and ``--clients`` threads each calling plan_grasp back to back.
+clouds"): the node with auto_plan on, a publisher of 640x480 organised tabletop frames
+(bench_support.tabletop_frames: the mug, the milk box, the bunny and the cylinder standing on a
+table, each from two sides), and ``--clients`` threads each calling plan_grasp back to back.
 Reports resident memory over time, the node's counters (received, dropped, planned,
 published), whether every service call was answered, and the answer latency percentiles.
-Planner settings: friction 1.0 (single views, see README), plan_timeout 20 s.
+Planner settings: the defaults, plan_timeout 20 s.
 """
 import argparse
 import os
@@ -22,12 +23,9 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import PointCloud2
 from std_srvs.srv import Trigger
 
-from bench_support import rss_mib, spin_in_process, wait_for_subscriber
-from fingertip_grasp_ros.sim.scanner import circling_directions
+from bench_support import rss_mib, spin_in_process, tabletop_frames, wait_for_subscriber
 from fingertip_grasp_ros.ros.planner_node import PlannerNode
-from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_ros_message
-from fingertip_grasp_ros.sim.objects import load_object
-from fingertip_grasp_ros.sim.scanner import VirtualDepthSensor
+from fingertip_grasp_ros.ros.pointcloud2 import to_ros_message
 
 
 
@@ -37,14 +35,11 @@ def main():
     parser.add_argument('--clients', type=int, default=3)
     parser.add_argument('--rate', type=float, default=30.0)
     args = parser.parse_args()
-    sensor = VirtualDepthSensor(load_object('bunny'))
-    packed = [pack_cloud(sensor.view(d, rng=np.random.default_rng(0)).points_optical()
-                         .reshape(-1, 3), organized_shape=(480, 640))
-              for d in circling_directions(8)]
+    packed = tabletop_frames()
     context = rclpy.Context()
     rclpy.init(context=context)
     node = PlannerNode(context=context, parameter_overrides=[
-        Parameter('friction', value=1.0), Parameter('plan_timeout', value=20.0)])
+        Parameter('plan_timeout', value=20.0)])
     driver = rclpy.create_node('soak_driver', context=context)
     clients = [rclpy.create_node(f'soak_client_{k}', context=context)
                for k in range(args.clients)]
