@@ -21,6 +21,8 @@ PALM_TOP = 0.095
 #: Object points further below the wrist than this (m) are not counted (that is the arm's
 #: business, not the hand's).
 PALM_BOTTOM = -0.05
+#: Poses per point product in :func:`palm_intrusion` (a few MiB for a thinned cloud).
+_POSES_PER_PRODUCT = 256
 
 
 def align_pads(contacts, normals, pad_positions, pad_normals, normal_weight: float):
@@ -32,9 +34,10 @@ def align_pads(contacts, normals, pad_positions, pad_normals, normal_weight: flo
 
     Parameters
     ----------
-    contacts : array-like, shape (3, 3)
-        Contact points, fingers 1, 2, 3, object frame.
-    normals : array-like, shape (3, 3)
+    contacts : array-like, shape (3, 3) or (k, 3, 3)
+        Contact points, fingers 1, 2, 3, object frame: one hypothesis for all samples, or
+        one per sample.
+    normals : array-like, shape like ``contacts``
         Outward object normals at the contacts.
     pad_positions, pad_normals : array-like, shape (k, 3, 3)
         The samples' pad centres and pad normals (into the grasp), hand frame.
@@ -53,7 +56,9 @@ def align_pads(contacts, normals, pad_positions, pad_normals, normal_weight: flo
     pads = np.asarray(pad_positions, dtype=float)
     pad_normals = np.asarray(pad_normals, dtype=float)
     source = np.concatenate([pads, pads + normal_weight * pad_normals], axis=1)   # (k, 6, 3)
-    target = np.concatenate([contacts, contacts - normal_weight * normals])[None]  # (1, 6, 3)
+    target = np.concatenate([contacts, contacts - normal_weight * normals], axis=-2)
+    if target.ndim == 2:
+        target = target[None]                                                     # (1, 6, 3)
     source_centre = source.mean(axis=1, keepdims=True)
     target_centre = target.mean(axis=1, keepdims=True)
     covariance = np.einsum('kni,knj->kij', source - source_centre, target - target_centre)
@@ -88,6 +93,11 @@ def palm_intrusion(points, rotations, translations) -> np.ndarray:
     translations = np.asarray(translations, dtype=float)
     if len(points) == 0:
         return np.zeros(len(rotations))
+    if len(rotations) > _POSES_PER_PRODUCT:  # bound the (n, k, 3) product's memory
+        return np.concatenate([
+            palm_intrusion(points, rotations[start:start + _POSES_PER_PRODUCT],
+                           translations[start:start + _POSES_PER_PRODUCT])
+            for start in range(0, len(rotations), _POSES_PER_PRODUCT)])
     # hand-frame coordinates R^T (x - t), as rows x R - t R, for every pose in one product
     count = len(rotations)
     stacked = rotations.transpose(1, 0, 2).reshape(3, 3 * count)

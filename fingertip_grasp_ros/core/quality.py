@@ -14,7 +14,8 @@ Most hypotheses a search meets are not force closure, so the outside case is dec
 and without qhull: the nearest point of the hull to the origin is a small non-negative least
 squares problem (scipy's NNLS, tens of microseconds). Only inside does qhull run, with
 joggled input (``QJ``), which perturbs the wrenches by about 1e-11 instead of merging facets
-exactly and is several times faster on these small 6-D hulls.
+exactly and is several times faster on these small 6-D hulls (``Pp``: without its precision
+notes, a tenth faster again).
 """
 from __future__ import annotations
 
@@ -31,6 +32,18 @@ from fingertip_grasp_ros.core.rigid import cross, perpendicular
 DEGENERATE_TOLERANCE = 1e-9
 #: Weight of the sum-to-one row in the NNLS for the hull's nearest point.
 _SIMPLEX_WEIGHT = 1e4
+
+
+def _bound_directions(count: int = 64) -> np.ndarray:
+    """Unit directions in wrench space for :func:`quality_upper_bound`, (6, 12 + count): the
+    12 signed axes and ``count`` fixed pseudo-random ones."""
+    axes = np.vstack([np.eye(6), -np.eye(6)])
+    spread = np.random.default_rng(0).normal(size=(count, 6))
+    spread /= np.sqrt((spread * spread).sum(axis=1))[:, None]
+    return np.vstack([axes, spread]).T.copy()
+
+
+_BOUND_DIRECTIONS = _bound_directions()
 
 
 def lever_tangent_bases(normals: np.ndarray, arms: np.ndarray):
@@ -107,19 +120,34 @@ def l1_quality(positions, inward_normals, centre, friction: float = 0.5,
         raise ValueError(f'torque_scale must be > 0, got {torque_scale}')
     if cone_edges < 3:
         raise ValueError(f'cone_edges must be at least 3, got {cone_edges}')
-    wrenches = contact_wrenches(positions, inward_normals, centre, friction, torque_scale,
-                                cone_edges)
+    return quality_of_wrenches(contact_wrenches(positions, inward_normals, centre, friction,
+                                                torque_scale, cone_edges))
+
+
+def quality_of_wrenches(wrenches: np.ndarray) -> float:
+    """Q of the primitive wrenches ``wrenches`` (m, 6) of :func:`contact_wrenches`."""
     outside = distance_to_hull(wrenches)
     if outside > DEGENERATE_TOLERANCE:
         return -outside
     try:
-        hull = ConvexHull(wrenches, qhull_options='QJ')
+        hull = ConvexHull(wrenches, qhull_options='QJ Pp')
     except QhullError:
         return 0.0
     # equations: unit facet normal a and offset b with a.x + b <= 0 inside; the origin's
     # distance to facet k is -b_k.
     quality = float(np.min(-hull.equations[:, -1]))
     return quality if quality > DEGENERATE_TOLERANCE else 0.0
+
+
+def quality_upper_bound(wrenches: np.ndarray) -> float:
+    """An upper bound of :func:`quality_of_wrenches`, without qhull.
+
+    A ball of radius Q about the origin inside the hull reaches, along every unit direction u,
+    no further than the hull's support max_i w_i . u; outside, the hull's support along the
+    direction towards its nearest point is minus the distance. So the smallest support over a
+    fixed set of directions bounds Q from above in both cases (a search skips hypotheses that
+    could not beat its best even at this bound)."""
+    return float(np.min(np.max(wrenches @ _BOUND_DIRECTIONS, axis=0)))
 
 
 def is_force_closure(positions, inward_normals, centre, friction: float = 0.5,

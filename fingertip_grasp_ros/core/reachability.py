@@ -208,22 +208,23 @@ class ReachabilityManifold:
         return residual, index
 
     def nearest(self, positions, normals, count: int):
-        """The ``count`` nearest samples of one hypothesis, nearest first.
+        """The ``count`` nearest samples of each hypothesis, nearest first.
 
         Parameters
         ----------
-        positions, normals : array-like, shape (3, 3)
+        positions, normals : array-like, shape (..., 3, 3)
             As for :meth:`query`.
         count : int
 
         Returns
         -------
-        residuals : ndarray, shape (count,)
-        indices : ndarray of int, shape (count,)
+        residuals : ndarray, shape (..., count)
+        indices : ndarray of int, shape (..., count)
         """
         codes = contact_codes(positions, normals, self.config.distance_scale)
         residuals, indices = self._tree.query(codes, k=min(int(count), len(self)))
-        return np.atleast_1d(residuals), np.atleast_1d(indices)
+        shape = (*codes.shape[:-1], -1)
+        return np.reshape(residuals, shape), np.reshape(indices, shape)
 
 
 def _presses(positions, normals, config: ReachabilityConfig) -> bool:

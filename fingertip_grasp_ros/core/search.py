@@ -29,7 +29,8 @@ import numpy as np
 
 from fingertip_grasp_ros.core.clearance import align_pads, palm_height, palm_intrusion
 from fingertip_grasp_ros.core.hierarchy import FingertipHierarchy
-from fingertip_grasp_ros.core.quality import l1_quality
+from fingertip_grasp_ros.core.quality import (
+    DEGENERATE_TOLERANCE, contact_wrenches, quality_of_wrenches, quality_upper_bound)
 from fingertip_grasp_ros.core.reachability import ReachabilityManifold
 from fingertip_grasp_ros.core.stopping import CHECK_EVERY, StopCheck
 from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
@@ -129,6 +130,7 @@ class GraspObjective:
             hierarchy.space.positions if obstacle_points is None else obstacle_points, float)
         self.torque_scale = max(hierarchy.space.object_radius, 1e-3)
         self.evaluations = 0
+        self._bounds = 0
         self._memo = {}
 
     def contacts(self, level: int, cells) -> tuple[np.ndarray, np.ndarray]:
@@ -137,36 +139,91 @@ class GraspObjective:
         cells = np.asarray(cells)
         return layer.positions[cells], layer.normals[cells]
 
-    def __call__(self, level: int, cells) -> Evaluation:
+    def __call__(self, level: int, cells, parts=None) -> Evaluation:
+        """Psi of the hypothesis ``cells`` at ``level``; ``parts`` from :meth:`psi_bound` of
+        the same hypothesis saves computing them again."""
         key = (level, tuple(int(c) for c in cells))
         if key not in self._memo:
             self.evaluations += 1
             if self.stop is not None and self.evaluations % CHECK_EVERY == 0:
                 self.stop.check()
-            positions, normals = self.contacts(level, cells)
-            config = self.config
-            quality = l1_quality(positions, -normals, self.hierarchy.space.centroid,
-                                 config.friction, self.torque_scale, config.search_cone_edges)
-            residuals, samples = self.manifold.nearest(positions, normals,
-                                                       config.clearance_candidates)
-            intrusion = below = np.zeros(len(samples))
-            if config.clearance_weight > 0 or self.support is not None:
-                rotations, translations = align_pads(
-                    positions, normals, self.manifold.contact_positions[samples],
-                    self.manifold.contact_normals[samples], config.normal_weight)
-                if config.clearance_weight > 0:
-                    intrusion = palm_intrusion(self.obstacle_points, rotations, translations)
-                if self.support is not None:
-                    below = np.maximum(self.support_margin - palm_height(
-                        self.support.normal, self.support.offset, rotations, translations),
-                        0.0)
-            cost = (config.reachability_weight * residuals
-                    + config.clearance_weight * (intrusion + below))
-            best = int(np.argmin(cost))
-            self._memo[key] = Evaluation(quality - float(cost[best]), quality,
-                                         float(residuals[best]), int(samples[best]),
-                                         float(intrusion[best]), float(below[best]))
+            wrenches, cost = parts or self._parts(*key)
+            quality = quality_of_wrenches(wrenches)
+            residual, sample, intrusion, below, total = cost
+            self._memo[key] = Evaluation(quality - total, quality, residual, sample,
+                                         intrusion, below)
         return self._memo[key]
+
+    def psi_bound(self, level: int, cells) -> tuple[float, tuple | None]:
+        """An upper bound of Psi of a hypothesis without its hull, and the parts to pass to
+        :meth:`__call__` (None when Psi is known, which is then the bound): the reachability
+        and clearance terms exactly, Q by :func:`~fingertip_grasp_ros.core.quality.
+        quality_upper_bound`. An extension evaluates its combinations best bound first and
+        stops at the first bound its best Psi reaches, sparing most of them the qhull."""
+        key = (level, tuple(int(c) for c in cells))
+        if key in self._memo:
+            return self._memo[key].psi, None
+        self._bounds += 1
+        if self.stop is not None and self._bounds % CHECK_EVERY == 0:
+            self.stop.check()
+        parts = self._parts(*key)
+        return quality_upper_bound(parts[0]) - parts[1][-1], parts
+
+    def psi_bounds(self, level: int, hypotheses) -> list:
+        """:meth:`psi_bound` of many hypotheses (rows of cells), in one array pass."""
+        hypotheses = [tuple(int(c) for c in cells) for cells in hypotheses]
+        known = [(level, cells) in self._memo for cells in hypotheses]
+        fresh = [cells for cells, seen in zip(hypotheses, known) if not seen]
+        if self.stop is not None:
+            self.stop.check()
+        parts = iter(self._parts_many(level, fresh) if fresh else [])
+        bounds = []
+        for cells, seen in zip(hypotheses, known):
+            if seen:
+                bounds.append((self._memo[(level, cells)].psi, None))
+            else:
+                part = next(parts)
+                bounds.append((quality_upper_bound(part[0]) - part[1][-1], part))
+        return bounds
+
+    def _parts(self, level: int, cells: tuple):
+        """The search wrenches of a hypothesis and its cost (see :meth:`_parts_many`)."""
+        return self._parts_many(level, [cells])[0]
+
+    def _parts_many(self, level: int, hypotheses) -> list:
+        """For each hypothesis (cells, one row each), its search wrenches, shape (3 *
+        search_cone_edges, 6), and its cost: (residual, sample, intrusion, below, cost) of the
+        best of its nearest reachability samples. One array pass for all of them: an
+        extension weighs hundreds at once."""
+        positions, normals = self.contacts(level, hypotheses)               # (m, 3, 3) each
+        count, config = len(positions), self.config
+        wrenches = contact_wrenches(
+            positions.reshape(-1, 3), -normals.reshape(-1, 3), self.hierarchy.space.centroid,
+            config.friction, self.torque_scale, config.search_cone_edges).reshape(count, -1, 6)
+        residuals, samples = self.manifold.nearest(positions, normals,
+                                                   config.clearance_candidates)  # (m, k)
+        intrusion = below = np.zeros(residuals.shape)
+        if config.clearance_weight > 0 or self.support is not None:
+            candidates = samples.shape[1]
+            rotations, translations = align_pads(
+                np.repeat(positions, candidates, axis=0), np.repeat(normals, candidates, axis=0),
+                self.manifold.contact_positions[samples.reshape(-1)],
+                self.manifold.contact_normals[samples.reshape(-1)], config.normal_weight)
+            if config.clearance_weight > 0:
+                intrusion = palm_intrusion(self.obstacle_points, rotations,
+                                           translations).reshape(count, -1)
+            if self.support is not None:
+                below = np.maximum(self.support_margin - palm_height(
+                    self.support.normal, self.support.offset, rotations, translations),
+                    0.0).reshape(count, -1)
+        cost = (config.reachability_weight * residuals
+                + config.clearance_weight * (intrusion + below))
+        best = np.argmin(cost, axis=1)
+        rows = np.arange(count)
+        return [(wrenches[k], (float(residuals[k, b]), int(samples[k, b]),
+                               float(intrusion[k, b]), float(below[k, b]),
+                               float(cost[k, b])))
+                for k, b in zip(rows, best)]
 
 
 @dataclass
@@ -265,14 +322,22 @@ def _extend(objective: GraspObjective, level: int, coarse: tuple, rng) -> tuple:
         combos = itertools.product(*children)
     else:
         combos = (tuple(int(c[rng.integers(len(c))]) for c in children) for _ in range(limit))
-    best, best_value = None, None
-    for combo in combos:
-        combo = tuple(int(c) for c in combo)
-        if len(set(combo)) < 3:
-            continue
-        value = objective(level, combo)
-        if best_value is None or value.psi > best_value.psi:
-            best, best_value = combo, value
+    # Best bound first: once the best Psi found reaches the next bound, no remaining
+    # combination can beat it. Ties go to the earlier combination, as in a plain scan.
+    distinct = [(order, combo) for order, combo in
+                enumerate(tuple(int(c) for c in combo) for combo in combos)
+                if len(set(combo)) == 3]
+    bounds = objective.psi_bounds(level, [combo for _, combo in distinct])
+    bounded = [(*bound, order, combo) for bound, (order, combo) in zip(bounds, distinct)]
+    bounded.sort(key=lambda entry: (-entry[0], entry[2]))
+    best, best_value, best_order = None, None, None
+    for bound, parts, order, combo in bounded:
+        if best_value is not None and bound + DEGENERATE_TOLERANCE < best_value.psi:
+            break
+        value = objective(level, combo, parts)
+        if (best_value is None or value.psi > best_value.psi
+                or (value.psi == best_value.psi and order < best_order)):
+            best, best_value, best_order = combo, value, order
     if best is None:  # every combination shared a cell: take distinct children at random
         best = tuple(int(c[rng.integers(len(c))]) for c in children)
     return best

@@ -5,7 +5,7 @@ from scipy.spatial.transform import Rotation
 from scipy.spatial import ConvexHull
 
 from fingertip_grasp_ros.core.quality import (
-    contact_wrenches, distance_to_hull, is_force_closure, l1_quality)
+    contact_wrenches, distance_to_hull, is_force_closure, l1_quality, quality_upper_bound)
 
 
 def equator_grasp(radius=0.05):
@@ -135,3 +135,18 @@ def test_the_force_closure_test_agrees_with_the_quality_s_sign(rng):
             assert closed == (quality > 0), (trial, quality)
             verdicts.append(closed)
     assert len(verdicts) > 850 and 40 < sum(verdicts) < len(verdicts) - 40
+
+
+def test_the_upper_bound_is_never_below_the_quality(rng):
+    """A search skips hypotheses by this bound: it must hold inside and outside the hull."""
+    signs = set()
+    for _ in range(300):
+        positions = rng.normal(0, 0.05, (3, 3))
+        inward = -positions / np.linalg.norm(positions, axis=1, keepdims=True)
+        inward += rng.normal(0, 0.6, (3, 3))
+        wrenches = contact_wrenches(positions, inward, np.zeros(3), 0.5, 0.05, cone_edges=4)
+        quality = l1_quality(positions, inward, np.zeros(3), 0.5, 0.05, cone_edges=4)
+        bound = quality_upper_bound(wrenches)
+        assert bound >= quality - 1e-9
+        signs.add(quality > 0)
+    assert signs == {True, False}

@@ -53,6 +53,33 @@ def test_near_zero_temperature_is_plain_hill_climbing(milk_box):
         assert all(b >= a - 1e-12 for a, b in zip(psi, psi[1:]))
 
 
+def test_extension_by_bounds_picks_what_scanning_every_combination_picks(milk_box):
+    """Extension evaluates its combinations best bound first and stops early; the combination
+    it returns is the one of highest Psi over all of them, the first of equals."""
+    import itertools
+
+    from fingertip_grasp_ros.core.search import _extend
+    hierarchy, manifold = milk_box
+    rng = np.random.default_rng(3)
+    skipped = 0
+    for level in range(hierarchy.search_top_level - 1, -1, -1):
+        parents = hierarchy.levels[level + 1]
+        for _ in range(5):
+            coarse = tuple(int(c) for c in rng.choice(len(parents), 3, replace=False))
+            children = [parents.children_of(c) for c in coarse]
+            if np.prod([len(c) for c in children]) > 512:
+                continue
+            objective = GraspObjective(hierarchy, manifold, SearchConfig())
+            chosen = _extend(objective, level, coarse, rng)
+            evaluated = objective.evaluations
+            combos = [tuple(int(c) for c in combo) for combo in itertools.product(*children)
+                      if len(set(combo)) == 3]
+            psi = [objective(level, combo).psi for combo in combos]
+            assert chosen == combos[int(np.argmax(psi))]
+            skipped += len(combos) - evaluated
+    assert skipped > 0
+
+
 def test_tiny_spaces_are_refused_with_a_reason(milk_box):
     from fingertip_grasp_ros.core.fingertip_space import FingertipSpace
     _, manifold = milk_box
