@@ -88,7 +88,8 @@ def test_distance_to_hull_of_a_box_beside_the_origin_is_the_gap():
 
 def test_positive_quality_is_the_exact_hulls_facet_distance(rng):
     """The fast path (NNLS, joggled qhull) gives what the exact hull gives, and the sign agrees
-    on random triples, inside and outside."""
+    on random triples, inside and outside; the qhull-free upper bound a search skips
+    hypotheses by holds on both sides."""
     signs = set()
     for _ in range(200):
         positions = rng.normal(0, 0.05, (3, 3))
@@ -98,6 +99,7 @@ def test_positive_quality_is_the_exact_hulls_facet_distance(rng):
         wrenches = contact_wrenches(positions, inward, np.zeros(3), 0.5, 0.05, cone_edges=4)
         exact = float(np.min(-ConvexHull(wrenches).equations[:, -1]))
         assert (quality > 0) == (exact > 1e-9)
+        assert quality_upper_bound(wrenches) >= quality - 1e-9
         if quality > 0:
             assert quality == pytest.approx(exact, abs=1e-8)
         else:  # outside: minus the distance to the hull, at least the violated facet offset
@@ -136,17 +138,3 @@ def test_the_force_closure_test_agrees_with_the_quality_s_sign(rng):
             verdicts.append(closed)
     assert len(verdicts) > 850 and 40 < sum(verdicts) < len(verdicts) - 40
 
-
-def test_the_upper_bound_is_never_below_the_quality(rng):
-    """A search skips hypotheses by this bound: it must hold inside and outside the hull."""
-    signs = set()
-    for _ in range(300):
-        positions = rng.normal(0, 0.05, (3, 3))
-        inward = -positions / np.linalg.norm(positions, axis=1, keepdims=True)
-        inward += rng.normal(0, 0.6, (3, 3))
-        wrenches = contact_wrenches(positions, inward, np.zeros(3), 0.5, 0.05, cone_edges=4)
-        quality = l1_quality(positions, inward, np.zeros(3), 0.5, 0.05, cone_edges=4)
-        bound = quality_upper_bound(wrenches)
-        assert bound >= quality - 1e-9
-        signs.add(quality > 0)
-    assert signs == {True, False}
