@@ -242,6 +242,10 @@ def complete_by_symmetry(observed: PointCloud, plane: SupportPlane, visibility: 
     _, _, axes = np.linalg.svd(flat - centre2, full_matrices=False)
     toward_camera = np.array([(viewpoint - observed.points.mean(axis=0)) @ u,
                               (viewpoint - observed.points.mean(axis=0)) @ v])
+    # An SVD axis's sign is arbitrary (it can change with the arrays' memory alignment): turn
+    # each towards the camera, so the candidates come in one order and ties between equally
+    # good planes go the same way on the same cloud.
+    axes = axes * np.where(axes @ toward_camera < 0, -1.0, 1.0)[:, None]
     step = max(config.angle_step_deg, 1e-3)
     turns = np.radians(np.arange(-config.angle_range_deg, config.angle_range_deg + 1e-9, step))
     sample = _search_sample(observed)

@@ -217,6 +217,24 @@ def _thinned(points: np.ndarray, voxel: float) -> np.ndarray:
     return np.asarray(_open3d_cloud(points).voxel_down_sample(voxel).points)
 
 
+def _refined_plane(points: np.ndarray, normal: np.ndarray, offset: float, threshold: float,
+                   rounds: int = 3) -> tuple[np.ndarray, float]:
+    """The least-squares plane of the points within ``threshold`` of a RANSAC plane, refitted
+    on its own inliers a few times. open3d's parallel RANSAC can return a slightly different
+    model for the same cloud from run to run; its refined plane is the same, so the same
+    cloud gives the same table (and grasp). Normal and offset as given (normal . x + offset =
+    0), the normal's sign kept."""
+    for _ in range(rounds):
+        near = points[np.abs(points @ normal + offset) <= threshold]
+        if len(near) < 3:
+            break
+        centre = near.mean(axis=0)
+        fitted = np.linalg.svd(near - centre, full_matrices=False)[2][2]
+        fitted = fitted if fitted @ normal >= 0 else -fitted
+        normal, offset = fitted, float(-(fitted @ centre))
+    return normal, offset
+
+
 def find_support_plane(points: np.ndarray, viewpoint, config: SceneConfig = SceneConfig()
                        ) -> SupportPlane | None:
     """The support plane of ``points`` (n, 3), or None when the dominant plane is not one
@@ -234,7 +252,8 @@ def find_support_plane(points: np.ndarray, viewpoint, config: SceneConfig = Scen
         return None
     if len(inliers) < config.min_plane_share * len(thin):
         return None
-    normal, offset = model[:3] / length, float(model[3] / length)
+    normal, offset = _refined_plane(thin, model[:3] / length, float(model[3] / length),
+                                    config.plane_threshold)
     heights = thin @ normal + offset
     off_plane = np.abs(heights) > config.plane_threshold
     if viewpoint is not None:

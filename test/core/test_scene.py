@@ -52,6 +52,15 @@ def test_the_table_is_found_and_only_the_object_is_kept(box_frame):
     assert 'support plane' in scene.describe() and '1 object above it' in scene.describe()
 
 
+def test_the_same_frame_gives_the_same_table_to_the_last_bit():
+    """open3d's RANSAC may return a slightly different model each call; the refined plane is
+    the same, so the same cloud gives the same completion, units and grasp."""
+    cloud = TabletopScene(load_object('bunny')).view(rng=np.random.default_rng(6)).optical_cloud()
+    planes = {(prepare_scene(cloud).plane.normal.tobytes(), prepare_scene(cloud).plane.offset)
+              for _ in range(6)}
+    assert len(planes) == 1
+
+
 @pytest.mark.parametrize('name', ['milk_box', 'spatula', 'bunny'])
 def test_object_only_clouds_pass_through_unchanged(name):
     mesh = load_object(name)
