@@ -41,7 +41,10 @@ bench: $(STAMP)
 	$(PY) bench/fingertip_space_bench.py
 	$(PY) bench/reachability_bench.py
 	$(PY) bench/planner_bench.py --profile
+	$(PY) bench/scene_bench.py
 	$(PY) bench/node_latency_bench.py
+	$(PY) bench/typed_latency_bench.py
+	$(PY) bench/cloud_transport_bench.py
 
 # Long runs (10 minutes and more): the soak and a live-node fuzz.
 soak: $(STAMP)
