@@ -130,7 +130,6 @@ class GraspObjective:
             hierarchy.space.positions if obstacle_points is None else obstacle_points, float)
         self.torque_scale = max(hierarchy.space.object_radius, 1e-3)
         self.evaluations = 0
-        self._bounds = 0
         self._memo = {}
 
     def contacts(self, level: int, cells) -> tuple[np.ndarray, np.ndarray]:
@@ -140,7 +139,7 @@ class GraspObjective:
         return layer.positions[cells], layer.normals[cells]
 
     def __call__(self, level: int, cells, parts=None) -> Evaluation:
-        """Psi of the hypothesis ``cells`` at ``level``; ``parts`` from :meth:`psi_bound` of
+        """Psi of the hypothesis ``cells`` at ``level``; ``parts`` from :meth:`psi_bounds` for
         the same hypothesis saves computing them again."""
         key = (level, tuple(int(c) for c in cells))
         if key not in self._memo:
@@ -154,23 +153,13 @@ class GraspObjective:
                                          intrusion, below)
         return self._memo[key]
 
-    def psi_bound(self, level: int, cells) -> tuple[float, tuple | None]:
-        """An upper bound of Psi of a hypothesis without its hull, and the parts to pass to
-        :meth:`__call__` (None when Psi is known, which is then the bound): the reachability
-        and clearance terms exactly, Q by :func:`~fingertip_grasp_ros.core.quality.
-        quality_upper_bound`. An extension evaluates its combinations best bound first and
-        stops at the first bound its best Psi reaches, sparing most of them the qhull."""
-        key = (level, tuple(int(c) for c in cells))
-        if key in self._memo:
-            return self._memo[key].psi, None
-        self._bounds += 1
-        if self.stop is not None and self._bounds % CHECK_EVERY == 0:
-            self.stop.check()
-        parts = self._parts(*key)
-        return quality_upper_bound(parts[0]) - parts[1][-1], parts
-
     def psi_bounds(self, level: int, hypotheses) -> list:
-        """:meth:`psi_bound` of many hypotheses (rows of cells), in one array pass."""
+        """Upper bounds of Psi of many hypotheses (rows of cells) without their hulls, in one
+        array pass: per hypothesis, the bound and the parts to pass to :meth:`__call__` (None
+        when Psi is known, which is then the bound). The reachability and clearance terms are
+        exact, Q is bounded by :func:`~fingertip_grasp_ros.core.quality.quality_upper_bound`.
+        An extension evaluates its combinations best bound first and stops at the first bound
+        its best Psi reaches, sparing most of them the qhull."""
         hypotheses = [tuple(int(c) for c in cells) for cells in hypotheses]
         known = [(level, cells) in self._memo for cells in hypotheses]
         fresh = [cells for cells, seen in zip(hypotheses, known) if not seen]
