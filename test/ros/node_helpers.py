@@ -15,12 +15,13 @@ def wait_for(predicate, timeout=30.0):
     return False
 
 
-def publish_until_received(node, publisher, message, count=1):
-    """Publish a best-effort message until the node has counted ``count`` more clouds."""
+def publish_until_received(node, publisher, message, count=1, attempts=100, wait=0.3):
+    """Publish a best-effort message until the node has counted ``count`` more clouds, up to
+    ``attempts`` times, waiting ``wait`` seconds after each."""
     target = node.counters['received'] + count
-    for _ in range(100):
+    for _ in range(attempts):
         publisher.publish(message)
-        if wait_for(lambda: node.counters['received'] >= target, 0.3):
+        if wait_for(lambda: node.counters['received'] >= target, wait):
             return
     raise AssertionError('the node never received the cloud')
 

@@ -23,7 +23,7 @@ from fingertip_grasp_ros.tools.cli import main
 from fingertip_grasp_ros.tools.replay import replay_offline
 from fingertip_grasp_ros.tools.scan import record_scan
 
-from test_planner_node import wait_for
+from node_helpers import wait_for
 
 #: Grasps exist on these views with rubber-like friction (see test_planner_node).
 CONFIG = PlannerConfig(friction=1.0, max_rounds=60, time_budget=60)

@@ -19,7 +19,9 @@ from fingertip_grasp_ros.ros.messages import check_finite_grasp
 from fingertip_grasp_ros.ros.planner_node import RESULT_QOS, PlannerNode
 from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_ros_message
 
-from test_planner_node import PARTIAL_VIEW_PARAMETERS, call, optical_cloud_message, wait_for
+import node_helpers
+from node_helpers import wait_for
+from test_planner_node import PARTIAL_VIEW_PARAMETERS, call, optical_cloud_message
 
 
 def make_node(ros_context, spin, *overrides):
@@ -28,12 +30,8 @@ def make_node(ros_context, spin, *overrides):
 
 
 def publish_until_received(node, publisher, message, count=1):
-    target = node.counters['received'] + count
-    for _ in range(50):
-        publisher.publish(message)
-        if wait_for(lambda: node.counters['received'] >= target, 0.2):
-            return
-    raise AssertionError('the node never received the cloud')
+    return node_helpers.publish_until_received(node, publisher, message, count,
+                                               attempts=50, wait=0.2)
 
 
 @pytest.fixture

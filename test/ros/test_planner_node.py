@@ -15,21 +15,14 @@ from fingertip_grasp_ros.core.barrett import JOINT_NAMES
 from fingertip_grasp_ros.ros.planner_node import RESULT_QOS, PlannerNode
 from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_ros_message
 
+from node_helpers import wait_for
+
 #: Planner settings for the partial bunny view: with mu = 1 (rubber pads) its grasps take 2-7
 #: rounds, with mu = 0.5 2-25 (a single view offers few opposing normals; README, "Partial
 #: views"), so tests stay quick and far from their limits.
 PARTIAL_VIEW_PARAMETERS = [Parameter('friction', value=1.0), Parameter('max_rounds', value=80),
                            Parameter('time_budget', value=60.0),
                            Parameter('plan_timeout', value=90.0), Parameter('seed', value=4)]
-
-
-def wait_for(predicate, timeout=30.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.05)
-    return False
 
 
 def call(client, timeout=120.0):

@@ -19,7 +19,8 @@ from visualization_msgs.msg import MarkerArray
 from fingertip_grasp_ros.core.barrett import JOINT_NAMES
 from fingertip_grasp_ros.ros.planner_node import RESULT_QOS
 
-from test_planner_node import PARTIAL_VIEW_PARAMETERS, call, optical_cloud_message, wait_for
+from node_helpers import wait_for
+from test_planner_node import PARTIAL_VIEW_PARAMETERS, call, optical_cloud_message
 
 NODE = Path(sys.executable).with_name('planner_node')
 
@@ -41,6 +42,15 @@ def stop(process, sig=signal.SIGINT, timeout=10.0):
     finally:
         if process.poll() is None:
             process.kill()
+
+
+def assert_clean_exit(process, code, signalled_at):
+    """The node, signalled at ``signalled_at`` (monotonic), exited 0 within 8 s, without a
+    traceback or an unretrieved exception on its output."""
+    output = process.stdout.read()
+    assert code == 0, output
+    assert time.monotonic() - signalled_at < 8.0
+    assert 'Traceback' not in output and 'never retrieved' not in output, output
 
 
 @pytest.fixture
@@ -110,11 +120,7 @@ def test_signal_mid_plan_exits_cleanly_within_seconds(manifold, ros_context, spi
             time.sleep(0.3)
         time.sleep(1.5)  # the worker is now inside a plan of up to 80 rounds
         started = time.monotonic()
-        code = stop(process, sig, timeout=10.0)
-        output = process.stdout.read()
-        assert code == 0, output
-        assert time.monotonic() - started < 8.0
-        assert 'Traceback' not in output and 'never retrieved' not in output, output
+        assert_clean_exit(process, stop(process, sig, timeout=10.0), started)
     finally:
         if process.poll() is None:
             process.kill()
@@ -145,11 +151,7 @@ def test_a_signal_answers_a_request_waiting_behind_an_automatic_plan(manifold, r
         assert wait_for(future.done, 10.0), 'the waiting caller got no answer'
         assert not future.result().success
         assert 'SHUTTING_DOWN' in future.result().message, future.result().message
-        code = process.wait(15.0)
-        output = process.stdout.read()
-        assert code == 0, output
-        assert time.monotonic() - started < 8.0
-        assert 'Traceback' not in output and 'never retrieved' not in output, output
+        assert_clean_exit(process, process.wait(15.0), started)
     finally:
         if process.poll() is None:
             process.kill()

@@ -3,7 +3,6 @@ another process, with bad transforms and a backward jump of ROS time."""
 import math
 import subprocess
 import sys
-import time
 
 import pytest
 import rclpy
@@ -18,6 +17,8 @@ from tf2_msgs.msg import TFMessage
 from fingertip_grasp_ros.core.transform_buffer import ExtrapolationError, UnknownFrameError
 from fingertip_grasp_ros.ros.tf_listener import TF_QOS, TF_STATIC_QOS, TransformListener
 
+import node_helpers
+
 #: The type hash real ROS 2 Jazzy systems report for /tf (tf2_msgs/msg/TFMessage).
 TFMESSAGE_TYPE_HASH = 'RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087'
 #: What tf2_ros's StaticTransformBroadcaster publishes with: keep last 1, transient local.
@@ -27,12 +28,7 @@ S = 1_000_000_000
 
 
 def wait_for(predicate, timeout=15.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.02)
-    return False
+    return node_helpers.wait_for(predicate, timeout)
 
 
 def transform(parent, child, stamp_ns, translation, yaw_deg=0.0, quat_xyzw=None):
