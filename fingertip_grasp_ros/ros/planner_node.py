@@ -80,6 +80,12 @@ def _planner_key(config: PlannerConfig) -> PlannerConfig:
     return replace(config, grasp_count=1)
 
 
+def _grasps_wanted(waiter: Waiter, default_count: int) -> int:
+    """How many grasps a request asks for: its ``max_grasps`` (0: ``default_count``, the
+    grasp_count parameter), at most :data:`_MOST_GRASPS`."""
+    return min(waiter.max_grasps or default_count, _MOST_GRASPS)
+
+
 def _generator(seed: int, digest: str):
     """The plan's random generator: from the seed and the cloud's digest, so one seed on one
     cloud gives one grasp; fresh entropy for a negative seed."""
@@ -318,7 +324,7 @@ class PlannerNode(Node):
                 return
         immediate, answer = None, None
         with self._lock:
-            wanted = min(waiter.max_grasps or self._config.grasp_count, _MOST_GRASPS)
+            wanted = _grasps_wanted(waiter, self._config.grasp_count)
             views = None
             if self._stopping.is_set():
                 immediate = Reply(False, SHUTTING_DOWN, 'the node is shutting down',
@@ -483,7 +489,7 @@ class PlannerNode(Node):
         with self._lock:
             settings = dict(self._settings)
             default_count = self._config.grasp_count
-        wanted = min(waiter.max_grasps or default_count, _MOST_GRASPS)
+        wanted = _grasps_wanted(waiter, default_count)
         grasps = answer.result.grasps[:wanted]
         frame = waiter.target_frame or settings['target_frame'] or answer.frame
         stamp = answer.header.stamp

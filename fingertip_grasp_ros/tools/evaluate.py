@@ -120,7 +120,8 @@ def _table_scan(task: Task, scene, rng):
     """A tabletop scan: one frame in the camera's optical frame (as a robot gets it), or
     ``task.fuse`` frames evenly round the object (or eight) merged in the table's frame, each with
     normals estimated towards its own camera."""
-    from fingertip_grasp_ros.core.cloud import PointCloud, estimate_normals, voxel_downsample
+    from fingertip_grasp_ros.core.cloud import PointCloud
+    from fingertip_grasp_ros.core.fusion import fuse_views
     from fingertip_grasp_ros.sim import tabletop
 
     azimuth, elevation = task.view if task.view is not None else (
@@ -132,16 +133,14 @@ def _table_scan(task: Task, scene, rng):
     # when one view is not enough (the camera turned half way round)
     azimuths = [azimuth + 360.0 * k / (task.fuse if task.partial else 8)
                 for k in range(task.fuse if task.partial else 8)]
-    parts = []
+    views = []
     for view_azimuth in azimuths:
         frame = scene.view(view_azimuth, elevation, task.noise, rng).view.cloud(
             tabletop.TABLE_FRAME)
-        thinned = voxel_downsample(PointCloud(frame.points, viewpoint=frame.viewpoint,
-                                              frame_id=frame.frame_id), 0.002)
-        parts.append(estimate_normals(thinned, radius=0.006))
-    merged = PointCloud(np.vstack([p.points for p in parts]),
-                        np.vstack([p.normals for p in parts]), frame_id=tabletop.TABLE_FRAME)
-    return voxel_downsample(merged, 0.002), (np.eye(3), np.zeros(3))
+        # normals from each view's own camera, as a robot's fused views have them
+        views.append(PointCloud(frame.points, viewpoint=frame.viewpoint,
+                                frame_id=frame.frame_id))
+    return fuse_views(views), (np.eye(3), np.zeros(3))
 
 
 def _in_frame(grasp, to_world):
