@@ -137,7 +137,6 @@ def _table_scan(task: Task, scene, rng):
     for view_azimuth in azimuths:
         frame = scene.view(view_azimuth, elevation, task.noise, rng).view.cloud(
             tabletop.TABLE_FRAME)
-        # normals from each view's own camera, as a robot's fused views have them
         views.append(PointCloud(frame.points, viewpoint=frame.viewpoint,
                                 frame_id=frame.frame_id))
     return fuse_views(views), (np.eye(3), np.zeros(3))
