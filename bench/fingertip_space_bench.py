@@ -16,8 +16,8 @@ import tracemalloc
 
 import numpy as np
 
-from fingertip_grasp_ros.core.fingertip_space import build_fingertip_space
-from fingertip_grasp_ros.core.hierarchy import build_hierarchy
+from fingertip_grasp_ros.core.space.fingertip_space import build_fingertip_space
+from fingertip_grasp_ros.core.space.hierarchy import build_hierarchy
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.scanner import scan_object
 

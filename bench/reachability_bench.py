@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from fingertip_grasp_ros.core.reachability import ARRAYS, ReachabilityConfig, build_manifold
+from fingertip_grasp_ros.core.hand.reachability import ARRAYS, ReachabilityConfig, build_manifold
 
 
 def main():

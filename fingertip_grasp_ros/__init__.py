@@ -10,11 +10,11 @@ import os
 # thread pool costs far more than it gains on products such as a depth frame's (N, 3) points
 # times a rotation. Set OPENBLAS_NUM_THREADS to choose otherwise.
 os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
-from fingertip_grasp_ros.core.cloud import PointCloud, load_cloud
-from fingertip_grasp_ros.core.fingertip_space import (
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud, load_cloud
+from fingertip_grasp_ros.core.space.fingertip_space import (
     FingertipSpace, FingertipSpaceConfig, build_fingertip_space, fingertip_radius,
 )
-from fingertip_grasp_ros.core.hierarchy import FingertipHierarchy, HierarchyConfig, build_hierarchy
+from fingertip_grasp_ros.core.space.hierarchy import FingertipHierarchy, HierarchyConfig, build_hierarchy
 from fingertip_grasp_ros.core.planner import Grasp, GraspPlanner, PlannerConfig, PlanResult
 
 __all__ = [

@@ -12,7 +12,7 @@ def rng():
 def manifold():
     """The default reachability manifold (from the user cache; about 20 s to build on a clean
     machine), shared by the planner tests."""
-    from fingertip_grasp_ros.core.reachability import load_or_build_manifold
+    from fingertip_grasp_ros.core.hand.reachability import load_or_build_manifold
     return load_or_build_manifold()
 
 

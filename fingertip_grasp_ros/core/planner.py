@@ -18,23 +18,23 @@ from dataclasses import asdict, dataclass, field, fields, replace
 
 import numpy as np
 
-from fingertip_grasp_ros.core.cloud import (
+from fingertip_grasp_ros.core.geometry.cloud import (
     MAX_OBJECT_EXTENT, PointCloud, estimate_normals, voxel_downsample)
-from fingertip_grasp_ros.core.disturbance import hull_mass
-from fingertip_grasp_ros.core.fingertip_space import (
+from fingertip_grasp_ros.core.grasp.disturbance import hull_mass
+from fingertip_grasp_ros.core.space.fingertip_space import (
     BARRETT_FINGERTIP_RADII, FingertipSpaceConfig, build_fingertip_space)
-from fingertip_grasp_ros.core.barrett import JOINT_NAMES
-from fingertip_grasp_ros.core.completion import (
+from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES
+from fingertip_grasp_ros.core.perception.completion import (
     Completion, CompletionConfig, VisibilityMap, complete_by_symmetry)
-from fingertip_grasp_ros.core.hand import BarrettHand
-from fingertip_grasp_ros.core.hierarchy import HierarchyConfig, build_hierarchy
-from fingertip_grasp_ros.core.reachability import ReachabilityConfig, load_or_build_manifold
-from fingertip_grasp_ros.core.realize import RealizationConfig, Realizer
-from fingertip_grasp_ros.core.scene import Scene, SceneConfig, prepare_scene
-from fingertip_grasp_ros.core.search import GraspObjective, SearchConfig, multilevel_search
+from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
+from fingertip_grasp_ros.core.space.hierarchy import HierarchyConfig, build_hierarchy
+from fingertip_grasp_ros.core.hand.reachability import ReachabilityConfig, load_or_build_manifold
+from fingertip_grasp_ros.core.grasp.realize import RealizationConfig, Realizer
+from fingertip_grasp_ros.core.perception.scene import Scene, SceneConfig, prepare_scene
+from fingertip_grasp_ros.core.space.search import GraspObjective, SearchConfig, multilevel_search
 from fingertip_grasp_ros.core.stopping import PlanningStopped, StopCheck
-from fingertip_grasp_ros.core.surface import reconstruct_surface
-from fingertip_grasp_ros.core.surface_normals import SurfaceNormals
+from fingertip_grasp_ros.core.geometry.surface import reconstruct_surface
+from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
 from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
 
 #: Clouds denser than this (metres) are thinned before normals, surface and clearance.
@@ -61,7 +61,7 @@ class PlannerConfig:
         support plane. Range [0, 0.05] m.
     completion : str
         'mirror': on a single view with a support plane, complete the hidden side by symmetry
-        (:mod:`~fingertip_grasp_ros.core.completion`); 'none': plan on what was seen.
+        (:mod:`~fingertip_grasp_ros.core.perception.completion`); 'none': plan on what was seen.
     max_rounds : int
         Rounds (Algorithm 1 + realisation) before giving up. Range [1, 10000].
     time_budget : float
@@ -77,7 +77,7 @@ class PlannerConfig:
         fewer triangles but loses the border of partial views. Range [0.001, 0.05] m.
     surface_decimation : float
         Quadric error bound (m^4) the pivoted collision surface is simplified to
-        (:func:`~fingertip_grasp_ros.core.surface.reconstruct_surface`): fewer triangles make
+        (:func:`~fingertip_grasp_ros.core.geometry.surface.reconstruct_surface`): fewer triangles make
         pybullet's closest-point queries, and so realisation, cheaper; 0 keeps every pivoted
         triangle. Range [0, 1e-8].
     """
@@ -168,7 +168,7 @@ class Grasp:
     Attributes
     ----------
     joint_names : tuple of str
-        The URDF's joints, :data:`~fingertip_grasp_ros.core.hand.JOINT_NAMES`.
+        The URDF's joints, :data:`~fingertip_grasp_ros.core.hand.pybullet_hand.JOINT_NAMES`.
     joint_positions : ndarray, shape (8,)
         Radians, in ``joint_names`` order.
     preshape_positions : ndarray, shape (8,)
@@ -200,7 +200,7 @@ class Grasp:
         completion inferred).
     unbalanced : float
         The wrench the hand's closing torques leave unbalanced, in object weights
-        (:mod:`~fingertip_grasp_ros.core.equilibrium`).
+        (:mod:`~fingertip_grasp_ros.core.grasp.equilibrium`).
     load_residual : float
         The largest share of a weight-sized load along +-x, +-y, +-z the grasp leaves
         unresisted (0: it resists them all).
@@ -387,8 +387,8 @@ class GraspPlanner:
         Built (or loaded from the cache) on first use when not given.
     search : callable, optional
         ``search(objective, rng, exclude=tried) -> SearchResult`` run in each round; Algorithm 1
-        (:func:`~fingertip_grasp_ros.core.search.multilevel_search`) by default. The
-        evaluation passes the baselines of :mod:`~fingertip_grasp_ros.core.baselines` here.
+        (:func:`~fingertip_grasp_ros.core.space.search.multilevel_search`) by default. The
+        evaluation passes the baselines of :mod:`~fingertip_grasp_ros.core.space.baselines` here.
 
     Not thread-safe: one planner per thread (each owns a pybullet client). Call :meth:`close`
     (or use it as a context manager) to free the client.

@@ -6,7 +6,7 @@ planner estimates: an optical frame is the sensor itself; a cloud in another fra
 origin of ``sensor_frame`` from TF at the cloud's stamp, else the ``viewpoint`` parameter;
 with neither it is refused. Fusion merges the newest clouds that share a fixed (non-optical)
 frame, or that TF brings into ``target_frame`` at their stamps
-(:func:`~fingertip_grasp_ros.core.fusion.fuse_views`).
+(:func:`~fingertip_grasp_ros.core.perception.fusion.fuse_views`).
 """
 from __future__ import annotations
 
@@ -15,9 +15,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from fingertip_grasp_ros.core.cloud import PointCloud
-from fingertip_grasp_ros.core.fusion import fuse_views
-from fingertip_grasp_ros.core.transform_buffer import RigidTransform, TransformError
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud
+from fingertip_grasp_ros.core.perception.fusion import fuse_views
+from fingertip_grasp_ros.core.geometry.transform_buffer import RigidTransform, TransformError
 from fingertip_grasp_ros.ros.plan_jobs import CLOUD_REFUSED, NO_TRANSFORM, Refusal
 from fingertip_grasp_ros.ros.pointcloud2 import is_optical_frame
 

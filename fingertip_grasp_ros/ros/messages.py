@@ -18,8 +18,8 @@ from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fingertip_grasp_ros.core.planner import Grasp
-from fingertip_grasp_ros.core.rigid import tangent_basis
-from fingertip_grasp_ros.core.urdf import UrdfModel
+from fingertip_grasp_ros.core.geometry.rigid import tangent_basis
+from fingertip_grasp_ros.core.hand.urdf import UrdfModel
 
 _CONTACT_RGBA = (0.9, 0.1, 0.1, 1.0)
 _CONE_RGBA = (0.95, 0.6, 0.1, 0.35)

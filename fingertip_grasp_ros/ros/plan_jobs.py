@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 from fingertip_grasp_interfaces.srv import PlanGrasp
 
-from fingertip_grasp_ros.core.cloud import PointCloud
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 from fingertip_grasp_ros.core.planner import PlanResult
 
 #: The reason codes of PlanGrasp (service and action alike), by name.

@@ -45,10 +45,10 @@ from fingertip_grasp_interfaces.action import PlanGrasp as PlanGraspAction
 from fingertip_grasp_interfaces.srv import PlanGrasp
 
 from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig, cloud_digest
-from fingertip_grasp_ros.core.reachability import load_or_build_manifold, manifold_cache_path
-from fingertip_grasp_ros.core.transform_buffer import (
+from fingertip_grasp_ros.core.hand.reachability import load_or_build_manifold, manifold_cache_path
+from fingertip_grasp_ros.core.geometry.transform_buffer import (
     ExtrapolationPastError, RigidTransform, TransformError)
-from fingertip_grasp_ros.core.urdf import UrdfModel
+from fingertip_grasp_ros.core.hand.urdf import UrdfModel
 from fingertip_grasp_ros.ros import messages
 from fingertip_grasp_ros.ros.cloud_views import (
     cloud_to_plan, needs_viewpoint, no_viewpoint_text, viewpoint_configured)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fingertip_grasp_ros.core.cloud import PointCloud
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 
 #: PointField datatype codes (sensor_msgs/msg/PointField) and their numpy types.
 DATATYPES = {1: 'i1', 2: 'u1', 3: 'i2', 4: 'u2', 5: 'i4', 6: 'u4', 7: 'f4', 8: 'f8'}

@@ -21,7 +21,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from tf2_msgs.msg import TFMessage
 
-from ..core.transform_buffer import TransformBuffer
+from fingertip_grasp_ros.core.geometry.transform_buffer import TransformBuffer
 
 #: QoS of tf2_ros's listener on /tf.
 TF_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,

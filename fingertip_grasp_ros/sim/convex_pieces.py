@@ -14,7 +14,7 @@ import numpy as np
 import pybullet
 
 from fingertip_grasp_ros.core.cache_dir import default_cache_dir
-from fingertip_grasp_ros.core.mesh import TriangleMesh
+from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh
 
 
 @contextlib.contextmanager

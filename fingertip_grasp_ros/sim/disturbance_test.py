@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fingertip_grasp_ros.core.mesh import TriangleMesh
+from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh
 from fingertip_grasp_ros.sim.grasp_scene import (
     BH8_282_DRIVE, ContactPhysics, FingerDrive, GraspScene, turned_degrees)
 

@@ -22,11 +22,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fingertip_grasp_ros.core.barrett import FINGERTIP_LINKS, preshape_joints
-from fingertip_grasp_ros.core.hand import BarrettHand
-from fingertip_grasp_ros.core.mesh import TriangleMesh, sample_surface
-from fingertip_grasp_ros.core.quality import l1_quality
-from fingertip_grasp_ros.core.surface_normals import SurfaceNormals, perturbed_force_closure
+from fingertip_grasp_ros.core.hand.barrett import FINGERTIP_LINKS, preshape_joints
+from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
+from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh, sample_surface
+from fingertip_grasp_ros.core.grasp.quality import l1_quality
+from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals, perturbed_force_closure
 
 
 @dataclass(frozen=True)
@@ -148,7 +148,7 @@ def contact_tolerance(obj: TrueObject, contacts, radius: float, samples: int,
     Each of the three contacts is moved to a random surface point within ``radius`` of it
     (true surface, with its normal); returns the fraction of ``samples`` such triples with
     Q > 0, counted by
-    :func:`~fingertip_grasp_ros.core.surface_normals.perturbed_force_closure` as the
+    :func:`~fingertip_grasp_ros.core.grasp.surface_normals.perturbed_force_closure` as the
     planner's check (d) counts it on the cloud.
     """
     return perturbed_force_closure(obj.surface, contacts, obj.centroid, friction,

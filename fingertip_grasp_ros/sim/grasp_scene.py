@@ -38,11 +38,11 @@ import numpy as np
 import pybullet
 from scipy.spatial import ConvexHull
 
-from fingertip_grasp_ros.core.barrett import (
+from fingertip_grasp_ros.core.hand.barrett import (
     DISTAL_LIMITS, DISTAL_RATIO, FINGERS, FINGERTIP_LINKS, JOINT_NAMES, PROXIMAL_LIMITS,
     coupled_joints, preshape_joints)
-from fingertip_grasp_ros.core.mesh import TriangleMesh
-from fingertip_grasp_ros.core.urdf import default_urdf_path
+from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh
+from fingertip_grasp_ros.core.hand.urdf import default_urdf_path
 from fingertip_grasp_ros.sim.convex_pieces import convex_decomposition
 
 GRAVITY = 9.81

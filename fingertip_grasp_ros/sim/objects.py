@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet_data
 
-from fingertip_grasp_ros.core.mesh import TriangleMesh, load_mesh, make_box
-from fingertip_grasp_ros.core.rigid import rpy_matrix
-from fingertip_grasp_ros.core.urdf import parse_floats
+from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh, load_mesh, make_box
+from fingertip_grasp_ros.core.geometry.rigid import rpy_matrix
+from fingertip_grasp_ros.core.hand.urdf import parse_floats
 
 #: The mesh files' own "up" is y for the bunny (Stanford convention); this turns y up into z up.
 _Y_UP_TO_Z_UP = ((1.0, 0.0, 0.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0))
@@ -99,7 +99,7 @@ def object_mesh(name_or_path: str) -> TriangleMesh:
     FileNotFoundError
         For a mesh path that does not exist.
     """
-    from fingertip_grasp_ros.core.cloud import (
+    from fingertip_grasp_ros.core.geometry.cloud import (
         MAX_OBJECT_EXTENT, MESH_SUFFIXES, MIN_OBJECT_EXTENT)
 
     if os.path.splitext(name_or_path)[1].lower() not in MESH_SUFFIXES + ('.ply',):

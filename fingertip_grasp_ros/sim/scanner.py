@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fingertip_grasp_ros.core.cloud import PointCloud, voxel_downsample
-from fingertip_grasp_ros.core.mesh import TriangleMesh
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud, voxel_downsample
+from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh
 
 #: Default single-view direction (object frame, from the object towards the camera): in front,
 #: to the side and a little above, so the view sees two sides and the top of a box.

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from fingertip_grasp_ros.core.cloud import PointCloud
-from fingertip_grasp_ros.core.mesh import TriangleMesh, make_box, sample_surface
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud
+from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh, make_box, sample_surface
 from fingertip_grasp_ros.sim.scanner import (
     DEFAULT_VIEW_DIRECTION, DepthCamera, DepthView, SensorHoles, VirtualDepthSensor,
     view_direction)

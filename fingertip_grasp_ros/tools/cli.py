@@ -84,7 +84,7 @@ def _view_direction(args):
 
 def _load_source(args):
     """The cloud named by --object/--cloud, and a label for it."""
-    from fingertip_grasp_ros.core.cloud import load_cloud
+    from fingertip_grasp_ros.core.geometry.cloud import load_cloud
     from fingertip_grasp_ros.sim.objects import load_object
     from fingertip_grasp_ros.sim.scanner import scan_object
 
@@ -112,8 +112,8 @@ def _load_source(args):
 
 
 def _command_space(args) -> int:
-    from fingertip_grasp_ros.core.fingertip_space import build_fingertip_space
-    from fingertip_grasp_ros.core.hierarchy import build_hierarchy
+    from fingertip_grasp_ros.core.space.fingertip_space import build_fingertip_space
+    from fingertip_grasp_ros.core.space.hierarchy import build_hierarchy
     from fingertip_grasp_ros.tools.render import render_fingertip_space
 
     cloud, label = _load_source(args)
@@ -151,7 +151,7 @@ def _load_manifold(planner) -> None:
     when this machine has to build it first."""
     import os.path
 
-    from fingertip_grasp_ros.core.reachability import manifold_cache_path
+    from fingertip_grasp_ros.core.hand.reachability import manifold_cache_path
     from fingertip_grasp_ros.tools.progress import ProgressBar
 
     path = manifold_cache_path(planner.config.reachability_config(), planner.urdf_path)
@@ -164,7 +164,7 @@ def _load_manifold(planner) -> None:
 
 
 def _command_plan(args) -> int:
-    from fingertip_grasp_ros.core.fingertip_space import fingertip_radius
+    from fingertip_grasp_ros.core.space.fingertip_space import fingertip_radius
     from fingertip_grasp_ros.core.planner import GraspPlanner
     from fingertip_grasp_ros.tools.render import render_grasp, render_trace
 
@@ -229,7 +229,7 @@ def _settings(items) -> tuple:
 
 
 def _planner_config(args, **overrides):
-    from fingertip_grasp_ros.core.fingertip_space import fingertip_radius
+    from fingertip_grasp_ros.core.space.fingertip_space import fingertip_radius
     from fingertip_grasp_ros.core.planner import PlannerConfig
     return PlannerConfig(fingertip_radius=fingertip_radius(args.radius), friction=args.friction,
                          max_rounds=args.max_rounds, time_budget=args.time_budget,

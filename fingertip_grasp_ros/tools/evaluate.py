@@ -62,8 +62,8 @@ _WORKER = {}
 
 def _resources(task: Task):
     """Per-process planners and true objects (each with its own pybullet client)."""
-    from fingertip_grasp_ros.core.baselines import flat_search, random_search
-    from fingertip_grasp_ros.core.hand import BarrettHand
+    from fingertip_grasp_ros.core.space.baselines import flat_search, random_search
+    from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
     from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
     from fingertip_grasp_ros.sim.execute import TrueObject
     from fingertip_grasp_ros.sim.objects import object_mesh
@@ -120,8 +120,8 @@ def _table_scan(task: Task, scene, rng):
     """A tabletop scan: one frame in the camera's optical frame (as a robot gets it), or
     ``task.fuse`` frames evenly round the object (or eight) merged in the table's frame, each with
     normals estimated towards its own camera."""
-    from fingertip_grasp_ros.core.cloud import PointCloud
-    from fingertip_grasp_ros.core.fusion import fuse_views
+    from fingertip_grasp_ros.core.geometry.cloud import PointCloud
+    from fingertip_grasp_ros.core.perception.fusion import fuse_views
     from fingertip_grasp_ros.sim import tabletop
 
     azimuth, elevation = task.view if task.view is not None else (
@@ -257,7 +257,7 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
     ``table`` stands each object on a table the camera sees too; ``fuse`` merges that many
     views (evenly round the object) of a partial scan; ``completion`` is the planner's ('mirror',
     'none')."""
-    from fingertip_grasp_ros.core.fingertip_space import fingertip_radius
+    from fingertip_grasp_ros.core.space.fingertip_space import fingertip_radius
     from fingertip_grasp_ros.sim.objects import object_mesh
 
     for name in objects:

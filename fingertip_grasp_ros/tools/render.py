@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from fingertip_grasp_ros.core.cloud import PointCloud
-from fingertip_grasp_ros.core.hierarchy import FingertipHierarchy
-from fingertip_grasp_ros.core.rigid import perpendicular
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud
+from fingertip_grasp_ros.core.space.hierarchy import FingertipHierarchy
+from fingertip_grasp_ros.core.geometry.rigid import perpendicular
 
 
 def _axes_equal(ax, points: np.ndarray) -> None:
@@ -88,7 +88,7 @@ def render_grasp(mesh, grasp, path: str, title: str = '', size=(480, 400),
     import pybullet
     from PIL import Image, ImageDraw
 
-    from fingertip_grasp_ros.core.hand import BarrettHand
+    from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
 
     with BarrettHand(urdf_path) as hand:
         client = hand.client

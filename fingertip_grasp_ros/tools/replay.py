@@ -7,11 +7,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fingertip_grasp_ros.core.cloud import PointCloud
-from fingertip_grasp_ros.core.fusion import fuse_views
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud
+from fingertip_grasp_ros.core.perception.fusion import fuse_views
 from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
-from fingertip_grasp_ros.core.transform_buffer import TransformBuffer, TransformError
-from fingertip_grasp_ros.core.urdf import UrdfModel
+from fingertip_grasp_ros.core.geometry.transform_buffer import TransformBuffer, TransformError
+from fingertip_grasp_ros.core.hand.urdf import UrdfModel
 from fingertip_grasp_ros.ros import messages
 from fingertip_grasp_ros.ros.bags import (
     BagError, BagWriter, cloud_topic, open_bag, read_clouds, read_transforms)
@@ -50,7 +50,7 @@ def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
     not depend on which other clouds ran.
 
     With ``fuse`` > 1 each plan is on the newest ``fuse`` clouds merged
-    (:func:`~fingertip_grasp_ros.core.fusion.fuse_views`): every cloud is brought into the
+    (:func:`~fingertip_grasp_ros.core.perception.fusion.fuse_views`): every cloud is brought into the
     fixed frame of the bag's ``/tf`` (the root of the camera's frame tree) at its stamp, its
     camera's origin there its viewpoint, and the grasps are in that frame.
 

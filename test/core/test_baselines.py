@@ -3,10 +3,10 @@ excluded hypothesis, and find force closure on a box."""
 import numpy as np
 import pytest
 
-from fingertip_grasp_ros.core.baselines import flat_search, random_search
-from fingertip_grasp_ros.core.fingertip_space import build_fingertip_space
-from fingertip_grasp_ros.core.hierarchy import build_hierarchy
-from fingertip_grasp_ros.core.search import GraspObjective, SearchConfig
+from fingertip_grasp_ros.core.space.baselines import flat_search, random_search
+from fingertip_grasp_ros.core.space.fingertip_space import build_fingertip_space
+from fingertip_grasp_ros.core.space.hierarchy import build_hierarchy
+from fingertip_grasp_ros.core.space.search import GraspObjective, SearchConfig
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.scanner import scan_object
 

@@ -2,7 +2,7 @@ import numpy as np
 from numpy.testing import assert_allclose
 from scipy.spatial.transform import Rotation
 
-from fingertip_grasp_ros.core.clearance import PALM_TOP, align_pads, palm_intrusion
+from fingertip_grasp_ros.core.hand.clearance import PALM_TOP, align_pads, palm_intrusion
 
 
 def test_alignment_recovers_a_known_hand_pose(rng):
@@ -34,7 +34,7 @@ def test_palm_intrusion_measures_depth_below_the_knuckles():
 def test_palm_height_is_the_lowest_point_of_the_palm_cylinder_above_a_plane():
     from scipy.spatial.transform import Rotation
 
-    from fingertip_grasp_ros.core.clearance import (
+    from fingertip_grasp_ros.core.hand.clearance import (
         PALM_BOTTOM, PALM_RADIUS, PALM_TOP, palm_height)
     up = np.array([0.0, 0.0, 1.0])
     # approaching straight down, the wrist 0.3 m up: the lowest point is the top (knuckles)

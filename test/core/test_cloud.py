@@ -3,9 +3,9 @@ import open3d as o3d
 import pytest
 from numpy.testing import assert_allclose
 
-from fingertip_grasp_ros.core.cloud import (
+from fingertip_grasp_ros.core.geometry.cloud import (
     PointCloud, estimate_normals, load_cloud, voxel_downsample)
-from fingertip_grasp_ros.core.mesh import make_box
+from fingertip_grasp_ros.core.geometry.mesh import make_box
 
 
 def sphere_points(rng, count=3000, radius=0.05):

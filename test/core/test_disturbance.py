@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from fingertip_grasp_ros.core.disturbance import (
+from fingertip_grasp_ros.core.grasp.disturbance import (
     DIRECTION_NAMES, barrett_disturbance_resistance, disturbance_resistance, hull_mass)
-from fingertip_grasp_ros.core.barrett import coupled_joints
-from fingertip_grasp_ros.core.pad_kinematics import PadKinematics
+from fingertip_grasp_ros.core.hand.barrett import coupled_joints
+from fingertip_grasp_ros.core.hand.pad_kinematics import PadKinematics
 
 ARM = 0.05
 LIMIT = 1.0  # N m: each contact pushes with at most LIMIT / ARM = 20 N

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from fingertip_grasp_ros.core.equilibrium import (
+from fingertip_grasp_ros.core.grasp.equilibrium import (
     BH8_282_STALL_TORQUES, barrett_contact_jacobians, barrett_equilibrium, barrett_joint_model,
     cone_edges_matrix, quasistatic_equilibrium)
-from fingertip_grasp_ros.core.barrett import coupled_joints
-from fingertip_grasp_ros.core.pad_kinematics import PadKinematics
+from fingertip_grasp_ros.core.hand.barrett import coupled_joints
+from fingertip_grasp_ros.core.hand.pad_kinematics import PadKinematics
 
 ARM = 0.05
 HALF_WIDTH = 0.03

@@ -4,8 +4,8 @@ from numpy.testing import assert_allclose
 from scipy.spatial import cKDTree
 
 from shapes import grid_plate
-from fingertip_grasp_ros.core.cloud import PointCloud
-from fingertip_grasp_ros.core.fingertip_space import (
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud
+from fingertip_grasp_ros.core.space.fingertip_space import (
     BARRETT_FINGERTIP_RADII, FingertipSpaceConfig, build_fingertip_space, fingertip_radius)
 
 R1 = BARRETT_FINGERTIP_RADII['r1']

@@ -3,8 +3,8 @@ planner finds the table and the whole front and back of the object in."""
 import numpy as np
 import pytest
 
-from fingertip_grasp_ros.core.fusion import fuse_views
-from fingertip_grasp_ros.core.scene import prepare_scene
+from fingertip_grasp_ros.core.perception.fusion import fuse_views
+from fingertip_grasp_ros.core.perception.scene import prepare_scene
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.tabletop import DEFAULT_AZIMUTH_DEG, TabletopScene
 

@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from fingertip_grasp_ros.core.barrett import DISTAL_RATIO, JOINT_NAMES, coupled_joints
-from fingertip_grasp_ros.core.hand import BarrettHand
-from fingertip_grasp_ros.core.mesh import make_box
+from fingertip_grasp_ros.core.hand.barrett import DISTAL_RATIO, JOINT_NAMES, coupled_joints
+from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
+from fingertip_grasp_ros.core.geometry.mesh import make_box
 
 REST_BEND = 0.733  # the distal joint's fixed rest bend in the URDF
 
@@ -176,7 +176,7 @@ def test_a_partial_view_cloud_becomes_a_collision_surface(hand):
 def test_closing_stops_a_finger_before_the_table():
     """A hand just above a table, fingers opening downwards towards it: each finger stops
     short of the table's margin and says so, none goes into it."""
-    from fingertip_grasp_ros.core.mesh import make_box
+    from fingertip_grasp_ros.core.geometry.mesh import make_box
     with BarrettHand() as hand:
         hand.load_object(make_box((0.01, 0.01, 0.01)).transformed(translation=(5.0, 0, 0)))
         hand.load_support_plane([0.0, 0.0, 1.0], 0.0, margin=0.005)

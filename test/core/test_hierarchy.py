@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 
-from fingertip_grasp_ros.core.fingertip_space import FingertipSpace
-from fingertip_grasp_ros.core.hierarchy import HierarchyConfig, build_hierarchy, level_sizes
+from fingertip_grasp_ros.core.space.fingertip_space import FingertipSpace
+from fingertip_grasp_ros.core.space.hierarchy import HierarchyConfig, build_hierarchy, level_sizes
 
 
 def random_space(rng, count=600):

@@ -1,7 +1,7 @@
 """hull_mass of a flat cloud (one view of a plate): next to nothing, not a qhull error."""
 import numpy as np
 
-from fingertip_grasp_ros.core.disturbance import hull_mass
+from fingertip_grasp_ros.core.grasp.disturbance import hull_mass
 
 
 def test_a_flat_cloud_has_next_to_no_mass():

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from fingertip_grasp_ros.core.barrett import (
+from fingertip_grasp_ros.core.hand.barrett import (
     DISTAL_LIMITS, DISTAL_RATIO, JOINT_NAMES, PROXIMAL_LIMITS, SPREAD_LIMITS)
-from fingertip_grasp_ros.core.hand import BarrettHand
-from fingertip_grasp_ros.core.pad_kinematics import PadKinematics
+from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
+from fingertip_grasp_ros.core.hand.pad_kinematics import PadKinematics
 
 
 @pytest.fixture(scope='module')

@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from fingertip_grasp_ros.core.barrett import PROXIMAL_LIMITS, SPREAD_LIMITS
-from fingertip_grasp_ros.core.hand import BarrettHand
-from fingertip_grasp_ros.core.pad_kinematics import PadKinematics
+from fingertip_grasp_ros.core.hand.barrett import PROXIMAL_LIMITS, SPREAD_LIMITS
+from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
+from fingertip_grasp_ros.core.hand.pad_kinematics import PadKinematics
 
 
 @pytest.fixture(scope='module')
@@ -76,7 +76,7 @@ def test_the_thumb_does_not_spread(kinematics):
 
 
 def test_unsupported_joint_is_refused(tmp_path):
-    from fingertip_grasp_ros.core.urdf import default_urdf_path
+    from fingertip_grasp_ros.core.hand.urdf import default_urdf_path
     text = open(default_urdf_path()).read().replace(
         '<joint name="f3_proximal_joint" type="revolute">',
         '<joint name="f3_proximal_joint" type="prismatic">')

@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from fingertip_grasp_ros.core.cloud import PointCloud
-from fingertip_grasp_ros.core.barrett import FINGERTIP_LINKS, JOINT_NAMES
-from fingertip_grasp_ros.core.hand import BarrettHand
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud
+from fingertip_grasp_ros.core.hand.barrett import FINGERTIP_LINKS, JOINT_NAMES
+from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
 from fingertip_grasp_ros.core.planner import PREPARATION_STAGES, GraspPlanner, PlannerConfig
-from fingertip_grasp_ros.core.quality import l1_quality
-from fingertip_grasp_ros.core.search import SearchConfig
+from fingertip_grasp_ros.core.grasp.quality import l1_quality
+from fingertip_grasp_ros.core.space.search import SearchConfig
 
 
 @pytest.fixture(scope='module')

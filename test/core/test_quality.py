@@ -4,7 +4,7 @@ from scipy.spatial.transform import Rotation
 
 from scipy.spatial import ConvexHull
 
-from fingertip_grasp_ros.core.quality import (
+from fingertip_grasp_ros.core.grasp.quality import (
     contact_wrenches, distance_to_hull, is_force_closure, l1_quality, quality_upper_bound)
 
 

@@ -5,9 +5,9 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.spatial.transform import Rotation
 
-from fingertip_grasp_ros.core.barrett import coupled_joints
-from fingertip_grasp_ros.core.hand import BarrettHand
-from fingertip_grasp_ros.core.reachability import (
+from fingertip_grasp_ros.core.hand.barrett import coupled_joints
+from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
+from fingertip_grasp_ros.core.hand.reachability import (
     ReachabilityConfig, build_manifold, cache_key, load_or_build_manifold)
 
 SMALL = ReachabilityConfig(samples=400, seed=3)
@@ -88,7 +88,7 @@ def test_cache_round_trip_and_rebuild_on_corruption(tmp_path, caplog):
 
 
 def test_cache_key_changes_with_settings_and_urdf(tmp_path):
-    from fingertip_grasp_ros.core.urdf import default_urdf_path
+    from fingertip_grasp_ros.core.hand.urdf import default_urdf_path
     urdf = default_urdf_path()
     assert cache_key(SMALL, urdf) != cache_key(ReachabilityConfig(samples=401, seed=3), urdf)
     edited = tmp_path / 'hand.urdf'
@@ -99,7 +99,7 @@ def test_cache_key_changes_with_settings_and_urdf(tmp_path):
 def test_two_processes_building_at_once_leave_one_good_cache(tmp_path):
     import subprocess
     import sys
-    code = ('from fingertip_grasp_ros.core.reachability import *; import sys; '
+    code = ('from fingertip_grasp_ros.core.hand.reachability import *; import sys; '
             'm = load_or_build_manifold(ReachabilityConfig(samples=300, seed=1), '
             'cache_dir=sys.argv[1]); print(len(m.actuated))')
     runs = [subprocess.Popen([sys.executable, '-c', code, str(tmp_path)],

@@ -3,11 +3,11 @@ from numpy.testing import assert_allclose
 from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
-from fingertip_grasp_ros.core.reachability import contact_codes
-from fingertip_grasp_ros.core.descent import PadDescent, same_pose
-from fingertip_grasp_ros.core.grasp_checks import GraspChecks
-from fingertip_grasp_ros.core.realize import Realization, RealizationConfig, Realizer
-from fingertip_grasp_ros.core.surface_normals import SurfaceNormals
+from fingertip_grasp_ros.core.hand.reachability import contact_codes
+from fingertip_grasp_ros.core.grasp.descent import PadDescent, same_pose
+from fingertip_grasp_ros.core.grasp.checks import GraspChecks
+from fingertip_grasp_ros.core.grasp.realize import Realization, RealizationConfig, Realizer
+from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.scanner import scan_object
 
@@ -69,7 +69,7 @@ def test_check_e_refuses_a_finger_lying_over_a_box_edge():
     A contact 1.5 mm from the edge is refused on the cloud alone, with no link near (the
     surface's bevel there has the face's normals). On the true box such a finger touches the
     edge, not the face: the evaluation's failures."""
-    from fingertip_grasp_ros.core.hand import BarrettHand
+    from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
     mesh = load_object('milk_box')  # 7 x 7 x 20 cm, centred: the side face x = 0.035
     cloud = scan_object(mesh)
     with BarrettHand() as hand:
@@ -118,7 +118,7 @@ def test_descent_keeps_the_spread_near_its_start_so_the_thumb_still_faces_its_co
     spread (0.16 rad) towards pi, where the thumb's pad turns away from the blade; within
     ``spread_window`` every start keeps its spread and the thumb does not face away. Each
     descent starts with the hand where the last one left it, which must not matter."""
-    from fingertip_grasp_ros.core.hand import BarrettHand
+    from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
     mesh = load_object('spatula')
     cloud = scan_object(mesh)
     contacts = np.array([[-0.047, 0.019, 0.004], [0.045, -0.005, 0.004],
@@ -164,7 +164,7 @@ def test_a_palm_pushed_into_the_object_withdraws_along_its_approach_until_clear(
     """The milk box's side face (x = 0.035) and a hand approaching it along -x: pushed 5 mm
     past first touching it, the palm withdraws in 2 mm steps to clear it, no further than
     ``back_off``; with ``back_off`` 0 it does not move (the attempt falls back to its start)."""
-    from fingertip_grasp_ros.core.hand import BarrettHand
+    from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
     with BarrettHand() as hand:
         hand.load_object(load_object('milk_box'))
         realizer = Realizer(hand, None, None, np.zeros(3), 0.5, 0.05, 8)  # only the hand
@@ -193,7 +193,7 @@ def test_a_thin_plate_pinch_is_realised_with_the_fingertips(manifold):
     """The spatula's 8 mm blade pinched, fingers 1 and 2 on top 5 cm apart along it, the thumb
     underneath between them: the nearest contact sample touches with the tips, and the
     realised grasp passes every check with each contact on its distal link's front edge."""
-    from fingertip_grasp_ros.core.hand import BarrettHand
+    from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
     mesh = load_object('spatula')
     cloud = scan_object(mesh)
     contacts = np.array([[0.025, 0.0, 0.004], [-0.025, 0.0, 0.004], [0.0, 0.0, -0.004]])
@@ -240,7 +240,7 @@ def test_starts_whose_descents_land_on_the_same_hand_are_closed_once(manifold):
     would repeat the failure, so each attempt takes a different hand, however many attempts
     are allowed. The hypothesis (the thumb 12 mm off the line of the fingers on the spatula's
     blade) is not force closure."""
-    from fingertip_grasp_ros.core.hand import BarrettHand
+    from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
     mesh = load_object('spatula')
     cloud = scan_object(mesh)
     contacts = np.array([[0.03, 0.003, -0.004], [-0.03, 0.003, -0.004], [0.0, 0.015, 0.004]])

@@ -3,7 +3,7 @@ import numpy as np
 from numpy.testing import assert_allclose
 from scipy.spatial.transform import Rotation
 
-from fingertip_grasp_ros.core.rigid import (
+from fingertip_grasp_ros.core.geometry.rigid import (
     cross, perpendicular, rotvec_left_jacobian, rotvec_matrix, rpy_matrix, skew_matrices,
     tangent_basis)
 

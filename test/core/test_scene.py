@@ -5,8 +5,8 @@ import pytest
 from dataclasses import replace
 from scipy.spatial.transform import Rotation
 
-from fingertip_grasp_ros.core.mesh import make_box
-from fingertip_grasp_ros.core.scene import SceneConfig, prepare_scene
+from fingertip_grasp_ros.core.geometry.mesh import make_box
+from fingertip_grasp_ros.core.perception.scene import SceneConfig, prepare_scene
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.scanner import (
     DepthCamera, SensorHoles, VirtualDepthSensor, scan_object, view_direction)

@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from fingertip_grasp_ros.core.fingertip_space import build_fingertip_space
-from fingertip_grasp_ros.core.hierarchy import build_hierarchy
-from fingertip_grasp_ros.core.reachability import ReachabilityConfig, build_manifold
-from fingertip_grasp_ros.core.search import GraspObjective, SearchConfig, multilevel_search
+from fingertip_grasp_ros.core.space.fingertip_space import build_fingertip_space
+from fingertip_grasp_ros.core.space.hierarchy import build_hierarchy
+from fingertip_grasp_ros.core.hand.reachability import ReachabilityConfig, build_manifold
+from fingertip_grasp_ros.core.space.search import GraspObjective, SearchConfig, multilevel_search
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.scanner import scan_object
 
@@ -58,7 +58,7 @@ def test_extension_by_bounds_picks_what_scanning_every_combination_picks(milk_bo
     it returns is the one of highest Psi over all of them, the first of equals."""
     import itertools
 
-    from fingertip_grasp_ros.core.search import _extend
+    from fingertip_grasp_ros.core.space.search import _extend
     hierarchy, manifold = milk_box
     rng = np.random.default_rng(3)
     skipped = 0
@@ -81,7 +81,7 @@ def test_extension_by_bounds_picks_what_scanning_every_combination_picks(milk_bo
 
 
 def test_tiny_spaces_are_refused_with_a_reason(milk_box):
-    from fingertip_grasp_ros.core.fingertip_space import FingertipSpace
+    from fingertip_grasp_ros.core.space.fingertip_space import FingertipSpace
     _, manifold = milk_box
     space = FingertipSpace(np.eye(3)[:2] * 0.05, np.eye(3)[:2], 0.0115, 2, np.zeros(3), 0.05, 'o')
     with pytest.raises(ValueError, match='at least 3 fingertip units'):
@@ -89,7 +89,7 @@ def test_tiny_spaces_are_refused_with_a_reason(milk_box):
 
 
 def test_a_force_closure_hypothesis_beats_a_better_psi_that_is_not():
-    from fingertip_grasp_ros.core.search import Evaluation, improves
+    from fingertip_grasp_ros.core.space.search import Evaluation, improves
     closure = Evaluation(psi=-0.3, quality=0.01, residual=0.8, sample=0)
     open_grasp = Evaluation(psi=-0.1, quality=-0.05, residual=0.1, sample=1)
     assert improves(closure, None) and improves(closure, open_grasp)

@@ -2,8 +2,8 @@ import numpy as np
 import open3d as o3d
 import pytest
 
-from fingertip_grasp_ros.core.mesh import make_box
-from fingertip_grasp_ros.core.surface import reconstruct_surface
+from fingertip_grasp_ros.core.geometry.mesh import make_box
+from fingertip_grasp_ros.core.geometry.surface import reconstruct_surface
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.scanner import VirtualDepthSensor, scan_object
 

@@ -3,7 +3,7 @@ import functools
 import numpy as np
 from numpy.testing import assert_allclose
 
-from fingertip_grasp_ros.core.surface_normals import SurfaceNormals, fragile_share
+from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals, fragile_share
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.scanner import scan_object
 

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from fingertip_grasp_ros.core.hand import BarrettHand
+from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
 from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
-from fingertip_grasp_ros.core.scene import SupportPlane
+from fingertip_grasp_ros.core.perception.scene import SupportPlane
 from fingertip_grasp_ros.sim.execute import TrueObject, execute_grasp
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.tabletop import TabletopScene

@@ -7,7 +7,7 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.spatial.transform import Rotation
 
-from fingertip_grasp_ros.core.transform_buffer import (
+from fingertip_grasp_ros.core.geometry.transform_buffer import (
     ConnectivityError, ExtrapolationError, ExtrapolationFutureError, ExtrapolationPastError,
     RigidTransform, TransformBuffer, TransformError, UnknownFrameError)
 

@@ -3,10 +3,10 @@ import math
 import numpy as np
 import pytest
 
-from fingertip_grasp_ros.core.fingertip_space import FingertipSpaceConfig
-from fingertip_grasp_ros.core.hierarchy import HierarchyConfig
-from fingertip_grasp_ros.core.reachability import ReachabilityConfig
-from fingertip_grasp_ros.core.search import SearchConfig
+from fingertip_grasp_ros.core.space.fingertip_space import FingertipSpaceConfig
+from fingertip_grasp_ros.core.space.hierarchy import HierarchyConfig
+from fingertip_grasp_ros.core.hand.reachability import ReachabilityConfig
+from fingertip_grasp_ros.core.space.search import SearchConfig
 from fingertip_grasp_ros.core.tunables import Range
 
 

@@ -3,9 +3,9 @@ import numpy as np
 from numpy.testing import assert_allclose
 from scipy.spatial.transform import Rotation
 
-from fingertip_grasp_ros.core.barrett import JOINT_NAMES, coupled_joints
-from fingertip_grasp_ros.core.hand import BarrettHand
-from fingertip_grasp_ros.core.urdf import UrdfModel, default_urdf_path
+from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES, coupled_joints
+from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
+from fingertip_grasp_ros.core.hand.urdf import UrdfModel, default_urdf_path
 
 
 def test_the_urdf_is_found_and_read():

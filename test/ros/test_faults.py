@@ -13,8 +13,8 @@ from sensor_msgs.msg import PointCloud2
 from std_srvs.srv import Trigger
 
 from fingertip_grasp_ros.core import planner as planner_module
-from fingertip_grasp_ros.core.reachability import ReachabilityConfig, cache_key
-from fingertip_grasp_ros.core.urdf import default_urdf_path
+from fingertip_grasp_ros.core.hand.reachability import ReachabilityConfig, cache_key
+from fingertip_grasp_ros.core.hand.urdf import default_urdf_path
 from fingertip_grasp_ros.ros.messages import check_finite_grasp
 from fingertip_grasp_ros.ros.planner_node import RESULT_QOS, PlannerNode
 from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_ros_message
@@ -148,7 +148,7 @@ def test_a_corrupted_reachability_cache_is_rebuilt_on_start(ros_context, spin, d
     publish_until_received(node, driver.cloud_publisher,
                            optical_cloud_message(bunny_partial_view, driver.get_clock().now()
                                                  .to_msg()))
-    with caplog.at_level(logging.WARNING, logger='fingertip_grasp_ros.core.reachability'):
+    with caplog.at_level(logging.WARNING, logger='fingertip_grasp_ros.core.hand.reachability'):
         response = call(driver.plan)
     assert 'planner error' not in response.message, response.message
     assert any('unreadable' in r.getMessage() for r in caplog.records)
@@ -157,7 +157,7 @@ def test_a_corrupted_reachability_cache_is_rebuilt_on_start(ros_context, spin, d
 
 def test_nothing_non_finite_is_ever_published():
     from fingertip_grasp_ros.core.planner import Grasp
-    from fingertip_grasp_ros.core.barrett import JOINT_NAMES
+    from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES
     good = dict(joint_names=JOINT_NAMES, joint_positions=np.zeros(8),
                 preshape_positions=np.zeros(8), position=np.zeros(3),
                 quat_xyzw=np.array([0, 0, 0, 1.0]), contacts=np.zeros((3, 3)),

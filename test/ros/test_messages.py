@@ -7,9 +7,9 @@ from builtin_interfaces.msg import Time
 from std_msgs.msg import Header
 from visualization_msgs.msg import Marker
 
-from fingertip_grasp_ros.core.barrett import JOINT_NAMES, coupled_joints
+from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES, coupled_joints
 from fingertip_grasp_ros.core.planner import Grasp
-from fingertip_grasp_ros.core.urdf import UrdfModel
+from fingertip_grasp_ros.core.hand.urdf import UrdfModel
 from fingertip_grasp_ros.ros import messages
 
 HEADER = Header(frame_id='camera_depth_optical', stamp=Time(sec=12, nanosec=345))

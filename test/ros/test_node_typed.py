@@ -20,7 +20,7 @@ from tf2_msgs.msg import TFMessage
 
 from fingertip_grasp_interfaces.action import PlanGrasp as PlanGraspAction
 from fingertip_grasp_interfaces.srv import PlanGrasp
-from fingertip_grasp_ros.core.barrett import JOINT_NAMES
+from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES
 from fingertip_grasp_ros.ros.planner_node import PlannerNode
 from fingertip_grasp_ros.ros.tf_listener import TF_QOS, TF_STATIC_QOS
 

@@ -11,7 +11,7 @@ from sensor_msgs.msg import JointState, PointCloud2
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
-from fingertip_grasp_ros.core.barrett import JOINT_NAMES
+from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES
 from fingertip_grasp_ros.ros.planner_node import RESULT_QOS, PlannerNode
 from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_ros_message
 

@@ -14,7 +14,7 @@ from geometry_msgs.msg import TransformStamped
 from rosgraph_msgs.msg import Clock
 from tf2_msgs.msg import TFMessage
 
-from fingertip_grasp_ros.core.transform_buffer import ExtrapolationError, UnknownFrameError
+from fingertip_grasp_ros.core.geometry.transform_buffer import ExtrapolationError, UnknownFrameError
 from fingertip_grasp_ros.ros.tf_listener import TF_QOS, TF_STATIC_QOS, TransformListener
 
 import node_helpers

@@ -3,8 +3,8 @@ planned milk-box grasps."""
 import numpy as np
 import pytest
 
-from fingertip_grasp_ros.core.barrett import DISTAL_LIMITS
-from fingertip_grasp_ros.core.mesh import make_box
+from fingertip_grasp_ros.core.hand.barrett import DISTAL_LIMITS
+from fingertip_grasp_ros.core.geometry.mesh import make_box
 from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
 from fingertip_grasp_ros.sim.disturbance_test import DIRECTION_NAMES, disturbance_test
 from fingertip_grasp_ros.sim.grasp_scene import (

@@ -82,7 +82,7 @@ def test_a_grasp_on_a_table_lifts_the_object_off_it_and_a_hand_in_the_table_fail
                         preshape_positions=grasp.preshape_positions, table=table)
     assert verdict.phase != 'table'
     # lowered until the lowest pad of the pre-shaped hand is 1 cm into the table top
-    from fingertip_grasp_ros.core.pad_kinematics import PadKinematics
+    from fingertip_grasp_ros.core.hand.pad_kinematics import PadKinematics
     pre = grasp.preshape_positions
     pads, _ = PadKinematics().pad_frames(np.array([pre[0], pre[1], pre[4], pre[6]]))
     lowest = float(np.min((Rotation.from_quat(quat).apply(pads) + position)[:, 2]))

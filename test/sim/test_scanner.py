@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from fingertip_grasp_ros.core.mesh import make_box
+from fingertip_grasp_ros.core.geometry.mesh import make_box
 from fingertip_grasp_ros.sim.scanner import (
     DEFAULT_VIEW_DIRECTION, DepthCamera, VirtualDepthSensor, scan_object, view_direction)
 

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from fingertip_grasp_ros.core.hand import BarrettHand
+from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
 from fingertip_grasp_ros.sim.execute import TrueObject, contact_tolerance, execute_grasp
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.tools.cli import main
@@ -105,7 +105,7 @@ def test_a_one_view_evaluation_plans_on_the_chosen_view(tmp_path, manifold):
 
 
 def test_a_mesh_file_is_evaluated_like_a_built_in_object(tmp_path, capsys, manifold):
-    from fingertip_grasp_ros.core.mesh import make_box
+    from fingertip_grasp_ros.core.geometry.mesh import make_box
     from fingertip_grasp_ros.sim.objects import object_mesh
 
     box = tmp_path / 'tea_box.obj'

@@ -2,9 +2,9 @@
 import numpy as np
 from PIL import Image
 
-from fingertip_grasp_ros.core.fingertip_space import build_fingertip_space
-from fingertip_grasp_ros.core.hierarchy import build_hierarchy
-from fingertip_grasp_ros.core.mesh import make_box
+from fingertip_grasp_ros.core.space.fingertip_space import build_fingertip_space
+from fingertip_grasp_ros.core.space.hierarchy import build_hierarchy
+from fingertip_grasp_ros.core.geometry.mesh import make_box
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.scanner import scan_object
 from fingertip_grasp_ros.tools.render import render_fingertip_space, render_grasp, render_trace

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from fingertip_grasp_ros.core.cloud import PointCloud, estimate_normals, voxel_downsample
-from fingertip_grasp_ros.core.mesh import TriangleMesh
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud, estimate_normals, voxel_downsample
+from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh
 
 
 def reconstruct_surface(cloud: PointCloud, spacing: float = 0.003,
@@ -41,7 +41,7 @@ def reconstruct_surface(cloud: PointCloud, spacing: float = 0.003,
         When no triangle could be made (too few or too scattered points).
     """
     import open3d as o3d
-    from fingertip_grasp_ros.core.cloud import to_open3d
+    from fingertip_grasp_ros.core.geometry.cloud import to_open3d
     thin = voxel_downsample(cloud, spacing)
     if not thin.has_normals:
         thin = estimate_normals(thin, radius=3 * spacing)

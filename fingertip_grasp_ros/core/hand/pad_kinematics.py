@@ -1,6 +1,6 @@
 """Forward kinematics of the Barrett pads in numpy, with their Jacobian in the actuated DoF.
 
-The descent of realisation (:mod:`fingertip_grasp_ros.core.realize`) asks for the pad frames
+The descent of realisation (:mod:`fingertip_grasp_ros.core.grasp.realize`) asks for the pad frames
 tens of thousands of times a plan; through pybullet (reset 8 joints, read 3 link states) each
 costs about 60 microseconds, and finite differences in the 4 joints need 5 per step. Here the
 chains palm -> pad link are read once from the URDF and evaluated in numpy, and the Jacobian is
@@ -8,16 +8,16 @@ analytic (a revolute joint with axis a through o moves a point p by a x (p - o) 
 direction n by a x n), so a step costs one evaluation.
 
 Frames: everything is in the hand frame (``palm_link``). Actuation as in
-:mod:`fingertip_grasp_ros.core.barrett`: ``(spread, flex_1, flex_2, flex_3)``, the spread turning
+:mod:`fingertip_grasp_ros.core.hand.barrett`: ``(spread, flex_1, flex_2, flex_3)``, the spread turning
 both spread joints, each distal joint following its proximal one with ratio ``DISTAL_RATIO``.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from fingertip_grasp_ros.core.barrett import DISTAL_RATIO, FINGERS, JOINT_NAMES
-from fingertip_grasp_ros.core.rigid import cross, skew_matrices
-from fingertip_grasp_ros.core.urdf import UrdfModel
+from fingertip_grasp_ros.core.hand.barrett import DISTAL_RATIO, FINGERS, JOINT_NAMES
+from fingertip_grasp_ros.core.geometry.rigid import cross, skew_matrices
+from fingertip_grasp_ros.core.hand.urdf import UrdfModel
 
 
 class PadKinematics:
@@ -30,7 +30,7 @@ class PadKinematics:
     Parameters
     ----------
     urdf_path : str, optional
-        Defaults to :func:`~fingertip_grasp_ros.core.urdf.default_urdf_path`.
+        Defaults to :func:`~fingertip_grasp_ros.core.hand.urdf.default_urdf_path`.
     """
 
     def __init__(self, urdf_path: str | None = None):
@@ -120,7 +120,7 @@ class PadKinematics:
         Parameters
         ----------
         joint_positions : array-like, shape (8,)
-            Radians, :data:`~fingertip_grasp_ros.core.barrett.JOINT_NAMES` order.
+            Radians, :data:`~fingertip_grasp_ros.core.hand.barrett.JOINT_NAMES` order.
         points : array-like, shape (3, 3)
             One point per finger, hand frame, at these joint values, taken as fixed to that
             finger's distal link (a contact on it).
@@ -159,7 +159,7 @@ class PadKinematics:
 
 
 def _step(joint, finger_index: int):
-    """A joint (:class:`~fingertip_grasp_ros.core.urdf.UrdfJoint`) as a chain step: (origin
+    """A joint (:class:`~fingertip_grasp_ros.core.hand.urdf.UrdfJoint`) as a chain step: (origin
     (4, 4), unit axis (3,) or zeros if fixed, the actuated DoF it follows, the ratio it
     follows with)."""
     if joint.kind == 'fixed':

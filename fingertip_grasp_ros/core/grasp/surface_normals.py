@@ -9,8 +9,8 @@ from functools import cached_property
 import numpy as np
 from scipy.spatial import cKDTree
 
-from fingertip_grasp_ros.core.cloud import median_spacing
-from fingertip_grasp_ros.core.quality import is_force_closure
+from fingertip_grasp_ros.core.geometry.cloud import median_spacing
+from fingertip_grasp_ros.core.grasp.quality import is_force_closure
 
 
 class SurfaceNormals:
@@ -103,9 +103,9 @@ def perturbed_force_closure(surface: SurfaceNormals, contacts, centre, friction:
                             rng: np.random.Generator) -> int:
     """How many of ``samples`` perturbed contact sets
     (:meth:`SurfaceNormals.perturbed_contacts`, within ``radius`` m) are force closure,
-    Q > 0 (:func:`~fingertip_grasp_ros.core.quality.is_force_closure`). Check (d) and the
+    Q > 0 (:func:`~fingertip_grasp_ros.core.grasp.quality.is_force_closure`). Check (d) and the
     evaluation's tolerance (paper Fig. 9) both count this. Other parameters as for
-    :func:`~fingertip_grasp_ros.core.quality.l1_quality`."""
+    :func:`~fingertip_grasp_ros.core.grasp.quality.l1_quality`."""
     points, normals = surface.perturbed_contacts(contacts, radius, samples, rng)
     return sum(is_force_closure(p, -n, centre, friction, torque_scale, cone_edges)
                for p, n in zip(points, normals))

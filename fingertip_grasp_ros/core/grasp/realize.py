@@ -3,10 +3,10 @@ contacts, checked in pybullet.
 
 Given synthesised contacts C* (positions and outward normals, fingers 1, 2, 3) and the nearest
 reachability contact samples (configurations with each finger touching with its pad or its
-tip, :mod:`~fingertip_grasp_ros.core.reachability`); "pad" below means the point of the finger
+tip, :mod:`~fingertip_grasp_ros.core.hand.reachability`); "pad" below means the point of the finger
 a sample touches with and its normal:
 
-1-2. *Alignment and descent* (:mod:`~fingertip_grasp_ros.core.descent`): the palm pose and
+1-2. *Alignment and descent* (:mod:`~fingertip_grasp_ros.core.grasp.descent`): the palm pose and
    joints that put the pads on C*.
 3. *Pre-shape and closing.* If the palm or knuckles then touch the object, the palm withdraws
    along its approach axis (up to ``back_off``), or else the hand goes back to its start.
@@ -15,7 +15,7 @@ a sample touches with and its normal:
    (:meth:`BarrettHand.close_until_contact`, with breakaway). The distal links' touching
    points are the realised contacts C+; the joints the closing started from are the grasp's
    pre-shape, which a robot (and the evaluation) approaches in and closes from.
-4. *Checks* (:mod:`~fingertip_grasp_ros.core.grasp_checks`): (a) every finger touches with
+4. *Checks* (:mod:`~fingertip_grasp_ros.core.grasp.checks`): (a) every finger touches with
    its distal link, then (b), (e), (c), (d). A hypothesis whose reachability residual exceeds
    ``max_residual`` is refused before any of this.
 5. *Contact correction* (the paper's contact-position optimisation, with the closing inside
@@ -37,14 +37,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from fingertip_grasp_ros.core.barrett import FINGERS, opened_flex
-from fingertip_grasp_ros.core.descent import PadDescent, same_pose
-from fingertip_grasp_ros.core.grasp_checks import GraspChecks
-from fingertip_grasp_ros.core.hand import BarrettHand
-from fingertip_grasp_ros.core.pad_kinematics import PadKinematics
-from fingertip_grasp_ros.core.reachability import ReachabilityManifold
+from fingertip_grasp_ros.core.hand.barrett import FINGERS, opened_flex
+from fingertip_grasp_ros.core.grasp.descent import PadDescent, same_pose
+from fingertip_grasp_ros.core.grasp.checks import GraspChecks
+from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
+from fingertip_grasp_ros.core.hand.pad_kinematics import PadKinematics
+from fingertip_grasp_ros.core.hand.reachability import ReachabilityManifold
 from fingertip_grasp_ros.core.stopping import StopCheck
-from fingertip_grasp_ros.core.surface_normals import SurfaceNormals
+from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
 from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
 
 
@@ -184,7 +184,7 @@ class Realization:
     reason : str
         Why it failed ('' on success).
     joint_positions : ndarray, shape (8,)
-        Joint values in :data:`~fingertip_grasp_ros.core.hand.JOINT_NAMES` order, after closing.
+        Joint values in :data:`~fingertip_grasp_ros.core.hand.pybullet_hand.JOINT_NAMES` order, after closing.
     position : ndarray, shape (3,)
         Palm frame origin in the object (cloud) frame, metres.
     quat_xyzw : ndarray, shape (4,)
@@ -235,7 +235,7 @@ class Realizer:
     centre : array-like, shape (3,)
         Centre of mass for Q.
     friction, torque_scale, cone_edges
-        As for :func:`~fingertip_grasp_ros.core.quality.l1_quality`.
+        As for :func:`~fingertip_grasp_ros.core.grasp.quality.l1_quality`.
     config : RealizationConfig
     alternatives : sequence of SurfaceNormals
         Other hypotheses of a completed object's hidden side a grasp must hold on too.

@@ -15,7 +15,7 @@ that loses 0.01 of Psi is still taken one time in four.
 
 Our extension (``clearance_weight``; 0 gives the paper's objective): Psi = Q + beta R - gamma D,
 where D (metres) is how deep the object reaches into the palm region when the hand of a nearby
-reachability sample is aligned onto the contacts (:mod:`~fingertip_grasp_ros.core.clearance`).
+reachability sample is aligned onto the contacts (:mod:`~fingertip_grasp_ros.core.hand.clearance`).
 Of the ``clearance_candidates`` nearest samples, the one with the smallest -beta R + gamma D is
 taken, and realisation starts from it. Without it most hypotheses of wide, high-Q grasps on a
 hand-sized object need the palm inside the object and fail in realisation.
@@ -27,11 +27,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fingertip_grasp_ros.core.clearance import align_pads, palm_height, palm_intrusion
-from fingertip_grasp_ros.core.hierarchy import FingertipHierarchy
-from fingertip_grasp_ros.core.quality import (
+from fingertip_grasp_ros.core.hand.clearance import align_pads, palm_height, palm_intrusion
+from fingertip_grasp_ros.core.space.hierarchy import FingertipHierarchy
+from fingertip_grasp_ros.core.grasp.quality import (
     DEGENERATE_TOLERANCE, contact_wrenches, quality_of_wrenches, quality_upper_bound)
-from fingertip_grasp_ros.core.reachability import ReachabilityManifold
+from fingertip_grasp_ros.core.hand.reachability import ReachabilityManifold
 from fingertip_grasp_ros.core.stopping import CHECK_EVERY, StopCheck
 from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
 
@@ -157,7 +157,7 @@ class GraspObjective:
         """Upper bounds of Psi of many hypotheses (rows of cells) without their hulls, in one
         array pass: per hypothesis, the bound and the parts to pass to :meth:`__call__` (None
         when Psi is known, which is then the bound). The reachability and clearance terms are
-        exact, Q is bounded by :func:`~fingertip_grasp_ros.core.quality.quality_upper_bound`.
+        exact, Q is bounded by :func:`~fingertip_grasp_ros.core.grasp.quality.quality_upper_bound`.
         An extension evaluates its combinations best bound first and stops at the first bound
         its best Psi reaches, sparing most of them the qhull."""
         hypotheses = [tuple(int(c) for c in cells) for cells in hypotheses]

@@ -3,7 +3,7 @@
 Every cloud is in one frame (``frame_id``); points are metres, normals are unit vectors that
 point out of the object (towards the sensor for a single view). A cloud may be a whole scene
 (a depth frame with the table and other things in it) or one object;
-:mod:`~fingertip_grasp_ros.core.scene` finds the object in a scene.
+:mod:`~fingertip_grasp_ros.core.perception.scene` finds the object in a scene.
 """
 from __future__ import annotations
 
@@ -308,7 +308,7 @@ def load_cloud(path, *, mesh_samples: int = 30000, rng: np.random.Generator | No
     """
     import open3d as o3d
 
-    from fingertip_grasp_ros.core.mesh import load_mesh, sample_surface
+    from fingertip_grasp_ros.core.geometry.mesh import load_mesh, sample_surface
 
     path = os.fspath(path)
     if not os.path.isfile(path):

@@ -1,6 +1,6 @@
 """Quasistatic equilibrium of a grasp under the torques the hand's joints apply.
 
-Force closure (:mod:`~fingertip_grasp_ros.core.quality`) asks whether *some* contact forces in
+Force closure (:mod:`~fingertip_grasp_ros.core.grasp.quality`) asks whether *some* contact forces in
 the friction cones cancel any wrench. A hand does not choose its contact forces, though: its
 motors press with their torques, and the forces at the contacts must balance those torques on
 the fingers *and* leave the object in equilibrium. When they cannot, the squeeze itself pushes
@@ -9,7 +9,7 @@ or turns the object: it squirts out of the grasp before any load is applied.
 The problem, after GraspIt!'s ``Grasp::computeQuasistaticForces`` (Ciocarlie and Allen, IROS
 2009): contact i at p_i on the object takes a force f_i from the hand, a non-negative
 combination of the ``cone_edges`` edges of its linearised friction cone (normal component 1,
-tangential mu, as in :func:`~fingertip_grasp_ros.core.quality.contact_wrenches`). The columns
+tangential mu, as in :func:`~fingertip_grasp_ros.core.grasp.quality.contact_wrenches`). The columns
 of the contact Jacobians (J_i[:, j] = velocity of the contact point per unit rate of joint j)
 are the hand's joints (or any generalised coordinates: a coupled DoF is the weighted sum of its
 joints' columns). Each joint is either
@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import nnls
 
-from fingertip_grasp_ros.core.quality import cone_edge_mix, lever_tangent_bases
+from fingertip_grasp_ros.core.grasp.quality import cone_edge_mix, lever_tangent_bases
 
 #: Weight of the powered joints' torque rows against the object-wrench rows: the torques are
 #: then met to about 1e-10 of their size whenever the cones allow it, and an unbalanced force
@@ -89,7 +89,7 @@ def cone_edges_matrix(positions, inward_normals, centre, friction: float,
                       cone_edges: int = 8) -> np.ndarray:
     """The edges of each contact's linearised friction cone, shape (n, cone_edges, 3): forces
     with normal component 1 and tangential component ``friction`` (the tangent axes of
-    :func:`~fingertip_grasp_ros.core.quality.contact_wrenches`, so the same cones)."""
+    :func:`~fingertip_grasp_ros.core.grasp.quality.contact_wrenches`, so the same cones)."""
     positions = np.asarray(positions, dtype=float)
     normals = np.asarray(inward_normals, dtype=float)
     normals = normals / np.linalg.norm(normals, axis=1)[:, None]
@@ -259,7 +259,7 @@ def barrett_joint_model(model: str = 'torque_switch', stall_torques: dict | None
         N m of the powered coordinates (0 for locked ones).
     powered : ndarray of bool, shape (c,)
     """
-    from fingertip_grasp_ros.core.barrett import DISTAL_RATIO
+    from fingertip_grasp_ros.core.hand.barrett import DISTAL_RATIO
 
     if model not in CLOSING_MODELS:
         raise ValueError(f'model must be one of {CLOSING_MODELS}, got {model!r}')
@@ -299,7 +299,7 @@ def barrett_contact_jacobians(contacts, joint_positions, palm_position, palm_qua
     """
     from scipy.spatial.transform import Rotation
 
-    from fingertip_grasp_ros.core.pad_kinematics import PadKinematics
+    from fingertip_grasp_ros.core.hand.pad_kinematics import PadKinematics
 
     kinematics = kinematics or PadKinematics()
     rotation = Rotation.from_quat(np.asarray(palm_quat_xyzw, dtype=float)).as_matrix()

@@ -11,7 +11,7 @@ put the hand's touching points on chosen contacts, in numpy.
    the contact normals, within the joint limits (less ``closing_reserve``) and
    ``spread_window`` of the start's spread.
 
-The pads come from :class:`~fingertip_grasp_ros.core.pad_kinematics.PadKinematics` in the hand
+The pads come from :class:`~fingertip_grasp_ros.core.hand.pad_kinematics.PadKinematics` in the hand
 frame and the palm pose is applied in numpy, so nothing here touches pybullet (nor depends on
 where a pybullet hand was left).
 """
@@ -21,11 +21,11 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
 
-from fingertip_grasp_ros.core.barrett import PROXIMAL_LIMITS, SPREAD_LIMITS
-from fingertip_grasp_ros.core.clearance import align_pads
-from fingertip_grasp_ros.core.pad_kinematics import PadKinematics
-from fingertip_grasp_ros.core.rigid import rotvec_left_jacobian, rotvec_matrix, skew_matrices
-from fingertip_grasp_ros.core.surface_normals import SurfaceNormals
+from fingertip_grasp_ros.core.hand.barrett import PROXIMAL_LIMITS, SPREAD_LIMITS
+from fingertip_grasp_ros.core.hand.clearance import align_pads
+from fingertip_grasp_ros.core.hand.pad_kinematics import PadKinematics
+from fingertip_grasp_ros.core.geometry.rigid import rotvec_left_jacobian, rotvec_matrix, skew_matrices
+from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
 
 #: The descent stops when an iteration changes the cost or the variables by less than this share:
 #: 1e-4 takes about half the function evaluations of scipy's default 1e-8, and the palm ends

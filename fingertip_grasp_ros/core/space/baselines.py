@@ -6,13 +6,13 @@
 
 Both stop when ``budget`` distinct objective evaluations have been made (the objective's
 memo counts), and return the best hypothesis seen (:func:`.search.improves`), as a
-:class:`~fingertip_grasp_ros.core.search.SearchResult`.
+:class:`~fingertip_grasp_ros.core.space.search.SearchResult`.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from fingertip_grasp_ros.core.search import (
+from fingertip_grasp_ros.core.space.search import (
     GraspObjective, SearchResult, accept_move, improves)
 
 

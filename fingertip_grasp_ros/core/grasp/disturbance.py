@@ -11,7 +11,7 @@ problem is physical instead: the load is a force of ``load`` newtons (the object
 at the centre of mass, and the bound on the contact forces is what the hand's joints can hold,
 ``|J_j^T f| <= limit_j`` on every joint (the fingers' torque limits, not a unit pressure). A
 direction is *resisted* when the residual is within ``tolerance`` of the load. The solve is
-:func:`~fingertip_grasp_ros.core.equilibrium.quasistatic_equilibrium` with every joint locked
+:func:`~fingertip_grasp_ros.core.grasp.equilibrium.quasistatic_equilibrium` with every joint locked
 at its limit.
 """
 from __future__ import annotations
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fingertip_grasp_ros.core.equilibrium import (
+from fingertip_grasp_ros.core.grasp.equilibrium import (
     BH8_282_STALL_TORQUES, barrett_contact_jacobians, quasistatic_equilibrium)
 
 #: The six load directions, +x, -x, +y, -y, +z, -z (object frame).
@@ -93,7 +93,7 @@ def disturbance_resistance(positions, outward_normals, jacobians, joint_limits, 
         Contacts on the object and its outward normals there.
     jacobians : array-like, shape (n, 3, m)
         The contacts' Jacobians in the joints (see
-        :func:`~fingertip_grasp_ros.core.equilibrium.quasistatic_equilibrium`).
+        :func:`~fingertip_grasp_ros.core.grasp.equilibrium.quasistatic_equilibrium`).
     joint_limits : array-like, shape (m,)
         N m each joint holds at most (``inf``: unlimited).
     centre : array-like, shape (3,)
@@ -134,7 +134,7 @@ def barrett_disturbance_resistance(contacts, outward_normals, joint_positions, p
     """:func:`disturbance_resistance` of a Barrett fingertip grasp: loads of ``mass`` times
     ``acceleration`` along +-x, +-y, +-z of the object frame, cones at ``friction_share``
     times ``friction``, joints holding at most ``joint_limits`` (``{'spread', 'proximal',
-    'distal'}`` N m, default :data:`~fingertip_grasp_ros.core.equilibrium.
+    'distal'}`` N m, default :data:`~fingertip_grasp_ros.core.grasp.equilibrium.
     BH8_282_STALL_TORQUES`: the torques the fingers are rated to carry).
 
     Parameters

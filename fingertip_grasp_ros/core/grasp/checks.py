@@ -22,11 +22,11 @@
     side too: each contact taken to that hypothesis's nearest surface point (within
     ``hypothesis_reach``, where a closing finger would meet it instead) with its normal;
 (h) the hand's own closing torques leave the object balanced to within ``max_unbalanced``
-    times its weight (:func:`~fingertip_grasp_ros.core.equilibrium.barrett_equilibrium`, the
+    times its weight (:func:`~fingertip_grasp_ros.core.grasp.equilibrium.barrett_equilibrium`, the
     BH8-282's TorqueSwitch model), and contact forces in cones at ``disturbance_friction``
     times mu, with every joint holding at most ``disturbance_torque_factor`` times its stall
     torque, resist a load of its weight along each of +-x, +-y, +-z
-    (:func:`~fingertip_grasp_ros.core.disturbance.barrett_disturbance_resistance`).
+    (:func:`~fingertip_grasp_ros.core.grasp.disturbance.barrett_disturbance_resistance`).
 
 The first failed check is the reason.
 """
@@ -34,12 +34,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from fingertip_grasp_ros.core.barrett import FINGERTIP_LINKS
-from fingertip_grasp_ros.core.disturbance import barrett_disturbance_resistance
-from fingertip_grasp_ros.core.equilibrium import BH8_282_STALL_TORQUES, barrett_equilibrium
-from fingertip_grasp_ros.core.hand import BarrettHand
-from fingertip_grasp_ros.core.quality import l1_quality
-from fingertip_grasp_ros.core.surface_normals import SurfaceNormals, fragile_share
+from fingertip_grasp_ros.core.hand.barrett import FINGERTIP_LINKS
+from fingertip_grasp_ros.core.grasp.disturbance import barrett_disturbance_resistance
+from fingertip_grasp_ros.core.grasp.equilibrium import BH8_282_STALL_TORQUES, barrett_equilibrium
+from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
+from fingertip_grasp_ros.core.grasp.quality import l1_quality
+from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals, fragile_share
 
 #: A realised contact farther than this (m) from every point of the object to grasp is on
 #: something else (a neighbour in the collision surface).
@@ -61,7 +61,7 @@ class GraspChecks:
     centre : array-like, shape (3,)
         Centre of mass for Q.
     friction, torque_scale, cone_edges
-        As for :func:`~fingertip_grasp_ros.core.quality.l1_quality`.
+        As for :func:`~fingertip_grasp_ros.core.grasp.quality.l1_quality`.
     config : RealizationConfig
         Reads ``body_clearance``, ``edge_margin``, ``edge_angle_deg``, ``min_quality``,
         ``perturbation_radius`` and ``perturbation_samples``.

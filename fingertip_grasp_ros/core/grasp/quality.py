@@ -25,7 +25,7 @@ import numpy as np
 from scipy.optimize import nnls
 from scipy.spatial import ConvexHull, QhullError
 
-from fingertip_grasp_ros.core.rigid import cross, perpendicular
+from fingertip_grasp_ros.core.geometry.rigid import cross, perpendicular
 
 #: |Q| below this is reported as 0 (far above the joggle and the NNLS round-off, far below any
 #: grasp's quality).

@@ -39,11 +39,11 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from fingertip_grasp_ros.core.barrett import PROXIMAL_LIMITS, SPREAD_LIMITS, coupled_joints
+from fingertip_grasp_ros.core.hand.barrett import PROXIMAL_LIMITS, SPREAD_LIMITS, coupled_joints
 from fingertip_grasp_ros.core.cache_dir import default_cache_dir
-from fingertip_grasp_ros.core.hand import BarrettHand
-from fingertip_grasp_ros.core.urdf import default_urdf_path
-from fingertip_grasp_ros.core.pad_kinematics import PadKinematics
+from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
+from fingertip_grasp_ros.core.hand.urdf import default_urdf_path
+from fingertip_grasp_ros.core.hand.pad_kinematics import PadKinematics
 from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
 
 _log = logging.getLogger(__name__)

@@ -33,8 +33,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
-from fingertip_grasp_ros.core.cloud import PointCloud
-from fingertip_grasp_ros.core.rigid import tangent_basis
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud
+from fingertip_grasp_ros.core.geometry.rigid import tangent_basis
 from fingertip_grasp_ros.core.tunables import bounds, choice, tunable, validate_tunables
 
 _log = logging.getLogger(__name__)

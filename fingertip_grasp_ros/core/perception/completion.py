@@ -38,9 +38,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import ConvexHull, cKDTree
 
-from fingertip_grasp_ros.core.cloud import PointCloud, voxel_downsample
-from fingertip_grasp_ros.core.rigid import tangent_basis
-from fingertip_grasp_ros.core.scene import SupportPlane
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud, voxel_downsample
+from fingertip_grasp_ros.core.geometry.rigid import tangent_basis
+from fingertip_grasp_ros.core.perception.scene import SupportPlane
 from fingertip_grasp_ros.core.tunables import choice, tunable, validate_tunables
 
 #: Points the plane search scores each candidate on (a thinned copy of the object).

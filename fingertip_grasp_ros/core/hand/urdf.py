@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from fingertip_grasp_ros.core.rigid import rotvec_matrix, rpy_matrix
+from fingertip_grasp_ros.core.geometry.rigid import rotvec_matrix, rpy_matrix
 
 PACKAGE = 'fingertip_grasp_ros'
 URDF_NAME = 'barrett_hand.urdf'
@@ -33,7 +33,7 @@ def default_urdf_path() -> str:
     FileNotFoundError
         Naming the places looked in.
     """
-    package_dir = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    package_dir = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     candidates = [os.path.join(package_dir, '..', 'urdf')]
     # <prefix>/lib/pythonX.Y/site-packages/fingertip_grasp_ros -> <prefix>
     prefix = os.path.normpath(os.path.join(package_dir, '..', '..', '..', '..'))

@@ -30,9 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from fingertip_grasp_ros.core.cloud import (
+from fingertip_grasp_ros.core.geometry.cloud import (
     PointCloud, estimate_normals, median_spacing, voxel_downsample)
-from fingertip_grasp_ros.core.rigid import tangent_basis
+from fingertip_grasp_ros.core.geometry.rigid import tangent_basis
 from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
 
 _log = logging.getLogger(__name__)

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.cluster.hierarchy import linkage
 
-from fingertip_grasp_ros.core.fingertip_space import FingertipSpace
+from fingertip_grasp_ros.core.space.fingertip_space import FingertipSpace
 from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
 
 

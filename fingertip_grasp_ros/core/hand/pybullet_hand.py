@@ -6,7 +6,7 @@ simulated; collision queries use pybullet's closest-point computation.
 
 Frames: the hand frame is ``palm_link`` (origin at the wrist, z the approach direction); the
 world frame is the object's frame. Joint order, limits and coupling are
-:mod:`~fingertip_grasp_ros.core.barrett`'s.
+:mod:`~fingertip_grasp_ros.core.hand.barrett`'s.
 """
 from __future__ import annotations
 
@@ -17,11 +17,11 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet
 
-from fingertip_grasp_ros.core.barrett import (
+from fingertip_grasp_ros.core.hand.barrett import (
     DISTAL_LIMITS, DISTAL_RATIO, FINGER_JOINTS, FINGERS, JOINT_LOWER, JOINT_NAMES,
     JOINT_UPPER, PROXIMAL_LIMITS, coupled_joints)
-from fingertip_grasp_ros.core.mesh import TriangleMesh
-from fingertip_grasp_ros.core.urdf import default_urdf_path
+from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh
+from fingertip_grasp_ros.core.hand.urdf import default_urdf_path
 
 #: Slack (m) beyond the margin asked of ``getClosestPoints``: pybullet drops penetrating pairs
 #: when asked with distance 0. It reports a point per mesh triangle within reach, so the slack
@@ -239,7 +239,7 @@ class BarrettHand:
     def load_object_cloud(self, cloud) -> None:
         """Make a surface reconstructed from ``cloud`` (a PointCloud with normals) the object;
         partial views give an open surface, which is all a collision check needs."""
-        from fingertip_grasp_ros.core.surface import reconstruct_surface
+        from fingertip_grasp_ros.core.geometry.surface import reconstruct_surface
         self.load_object(reconstruct_surface(cloud))
 
     def object_contacts(self, margin: float = 0.0, links=None) -> list[Contact]:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fingertip_grasp_ros.core.cloud import PointCloud, estimate_normals, voxel_downsample
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud, estimate_normals, voxel_downsample
 
 #: Voxel (m) the merged views are thinned to, and the neighbourhood of each view's normals.
 FUSION_VOXEL = 0.002
