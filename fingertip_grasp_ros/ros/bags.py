@@ -24,6 +24,7 @@ from rosbags.typesys import Stores, get_typestore
 from builtin_interfaces.msg import Time
 from sensor_msgs.msg import PointCloud2
 
+from fingertip_grasp_ros.ros.stamps import stamp_ns, stamp_parts, stamp_text
 
 _log = logging.getLogger(__name__)
 CLOUD_TYPE = 'sensor_msgs/msg/PointCloud2'
@@ -42,7 +43,7 @@ def _typestore():
 
 def stamp_message(nanoseconds: int) -> Time:
     """A ``builtin_interfaces/Time`` of nanoseconds since the epoch."""
-    return Time(sec=int(nanoseconds // 1_000_000_000), nanosec=int(nanoseconds % 1_000_000_000))
+    return Time(**stamp_parts(nanoseconds)._asdict())
 
 
 def _camera_tf(typestore, stamp_ns: int, parent: str, child: str, position, rotation) -> bytes:
@@ -51,8 +52,7 @@ def _camera_tf(typestore, stamp_ns: int, parent: str, child: str, position, rota
     from scipy.spatial.transform import Rotation
     types = typestore.types
     quat = Rotation.from_matrix(rotation).as_quat()
-    stamp = types['builtin_interfaces/msg/Time'](sec=int(stamp_ns // 1_000_000_000),
-                                                 nanosec=int(stamp_ns % 1_000_000_000))
+    stamp = types['builtin_interfaces/msg/Time'](*stamp_parts(stamp_ns))
     transform = types['geometry_msgs/msg/TransformStamped'](
         header=types['std_msgs/msg/Header'](stamp=stamp, frame_id=parent),
         child_frame_id=child,
@@ -168,7 +168,7 @@ def read_transforms(reader: Reader, topic: str = '/tf'):
         for item in message.transforms:
             stamp = item.header.stamp
             moved, turned = item.transform.translation, item.transform.rotation
-            yield (int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec), item.header.frame_id,
+            yield (stamp_ns(stamp), item.header.frame_id,
                    item.child_frame_id, np.array([moved.x, moved.y, moved.z]),
                    np.array([turned.x, turned.y, turned.z, turned.w]))
 
@@ -267,7 +267,7 @@ def publish_bag(path: str, *, topic: str | None = None, rate: float = 1.0, loop:
                 stamp = message.header.stamp
                 report(f'published message {item.index} ({message.width * message.height} '
                        f'points, frame {message.header.frame_id}, stamp '
-                       f'{stamp.sec}.{stamp.nanosec:09d}) on {publisher.topic_name}')
+                       f'{stamp_text(stamp)}) on {publisher.topic_name}')
             if not loop or (stop is not None and stop.is_set()):
                 break
         node.destroy_node()

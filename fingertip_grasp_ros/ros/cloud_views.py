@@ -12,14 +12,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 from fingertip_grasp_ros.core.perception.fusion import fuse_views
-from fingertip_grasp_ros.core.geometry.transform_buffer import RigidTransform, TransformError
+from fingertip_grasp_ros.core.geometry.transform_buffer import TransformError
 from fingertip_grasp_ros.ros.plan_jobs import CLOUD_REFUSED, NO_TRANSFORM, Refusal
 from fingertip_grasp_ros.ros.pointcloud2 import is_optical_frame
+from fingertip_grasp_ros.ros.stamps import stamp_text
 
 
 def needs_viewpoint(cloud: PointCloud) -> bool:
@@ -39,18 +41,6 @@ def no_viewpoint_text(frame: str) -> str:
             "origin then comes from /tf at the cloud's stamp), or viewpoint to the camera's "
             f"position in '{frame}', or publish the cloud in the camera's optical frame or "
             "with normal_x/normal_y/normal_z fields")
-
-
-def transformed_cloud(cloud: PointCloud, transform: RigidTransform, frame: str) -> PointCloud:
-    """``cloud`` moved into ``frame`` by ``transform`` (which maps its frame to ``frame``);
-    pixels and observed flags kept."""
-    rotation = transform.rotation
-    return replace(
-        cloud, points=transform.apply(cloud.points),
-        normals=None if cloud.normals is None else cloud.normals @ rotation.T,
-        viewpoint=None if cloud.viewpoint is None else transform.apply(cloud.viewpoint),
-        view_axis=None if cloud.view_axis is None else rotation @ cloud.view_axis,
-        frame_id=frame)
 
 
 def oriented_cloud(cloud: PointCloud, stamp_ns: int, settings: dict, lookup) -> PointCloud:
@@ -83,9 +73,21 @@ def oriented_cloud(cloud: PointCloud, stamp_ns: int, settings: dict, lookup) -> 
     raise Refusal(CLOUD_REFUSED, no_viewpoint_text(cloud.frame_id))
 
 
-def cloud_to_plan(items, settings: dict, lookup) -> tuple[PointCloud, str]:
+class CloudToPlan(NamedTuple):
+    """The one cloud a plan is made on, how many views it holds and what was left out."""
+
+    cloud: PointCloud
+    views: int
+    note: str
+
+
+def cloud_to_plan(items, settings: dict, lookup) -> CloudToPlan:
     """The cloud to plan on for ``items`` (CloudItems with clouds, newest first): the newest
     alone, or the fusion of those that can join it; and a note of what was fused or left out.
+
+    ``settings`` holds ``sensor_frame``, ``viewpoint`` and ``target_frame`` (the node's
+    parameters); ``lookup(target, source, stamp_ns)`` returns a RigidTransform or raises
+    TransformError.
 
     Raises
     ------
@@ -96,7 +98,7 @@ def cloud_to_plan(items, settings: dict, lookup) -> tuple[PointCloud, str]:
     newest = items[0]
     oriented = [oriented_cloud(newest.cloud, newest.stamp_ns, settings, lookup)]
     if len(items) == 1:
-        return oriented[0], ''
+        return CloudToPlan(oriented[0], 1, '')
     left_out = []
     for item in items[1:]:
         try:
@@ -117,8 +119,9 @@ def cloud_to_plan(items, settings: dict, lookup) -> tuple[PointCloud, str]:
             views.append(cloud)
         elif common is not None and target:
             try:
-                views.append(transformed_cloud(
-                    cloud, lookup(target, cloud.frame_id, item.stamp_ns), target))
+                moved = lookup(target, cloud.frame_id, item.stamp_ns)
+                views.append(cloud.transformed(moved.rotation, moved.translation,
+                                               frame_id=target))
             except TransformError as error:
                 if item is newest:
                     raise Refusal(NO_TRANSFORM, f"cannot fuse in target_frame '{target}': "
@@ -136,9 +139,9 @@ def cloud_to_plan(items, settings: dict, lookup) -> tuple[PointCloud, str]:
     else:
         cloud = fuse_views(views)
         note = f"{len(views)} of {len(items)} views fused in '{common}'"
-    return cloud, note + ''.join(f'; left out {text}' for text in left_out)
+    return CloudToPlan(cloud, 1 if common is None else len(views),
+                       note + ''.join(f'; left out {text}' for text in left_out))
 
 
 def _when(item) -> str:
-    stamp = item.header.stamp
-    return f'the view of {int(stamp.sec)}.{int(stamp.nanosec):09d}'
+    return f'the view of {stamp_text(item.header.stamp)}'

@@ -20,6 +20,7 @@ from fingertip_grasp_interfaces.srv import PlanGrasp
 
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 from fingertip_grasp_ros.core.planner import PlanResult
+from fingertip_grasp_ros.ros.stamps import stamp_ns, stamp_text  # noqa: F401 - re-exported
 
 #: The reason codes of PlanGrasp (service and action alike), by name.
 REASON_NAMES = ('OK', 'NO_CLOUD', 'CLOUD_REFUSED', 'STALE_CLOUD', 'NO_OBJECT', 'NO_GRASP',
@@ -44,14 +45,6 @@ KEPT_JOBS = 16
 
 def reason_name(code: int) -> str:
     return REASON_NAMES[code] if 0 <= code < len(REASON_NAMES) else f'REASON_{code}'
-
-
-def stamp_ns(stamp) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-
-
-def stamp_text(stamp) -> str:
-    return f'{int(stamp.sec)}.{int(stamp.nanosec):09d}'
 
 
 def cloud_key(message) -> tuple:

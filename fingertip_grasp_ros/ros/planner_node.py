@@ -589,7 +589,7 @@ class PlannerNode(Node):
                                       header)
             times['convert'] = sum(item.convert_seconds for item in job.views)
             start = time.perf_counter()
-            cloud, note = cloud_to_plan(job.views, settings, lambda target, source, stamp: (
+            cloud, _, note = cloud_to_plan(job.views, settings, lambda target, source, stamp: (
                 self._lookup(target, source, stamp, settings['transform_timeout'])))
             times['views'] = time.perf_counter() - start
             rng = _generator(settings['seed'], cloud_digest(cloud, config))

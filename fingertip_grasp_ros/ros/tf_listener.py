@@ -22,6 +22,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from tf2_msgs.msg import TFMessage
 
 from fingertip_grasp_ros.core.geometry.transform_buffer import TransformBuffer
+from fingertip_grasp_ros.ros.stamps import stamp_ns
 
 #: QoS of tf2_ros's listener on /tf.
 TF_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
@@ -32,11 +33,6 @@ TF_STATIC_QOS = QoSProfile(depth=100, history=HistoryPolicy.KEEP_LAST,
                            reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
 _LOG_THROTTLE = 5.0  # seconds between two warnings of one kind
-
-
-def stamp_to_ns(stamp) -> int:
-    """builtin_interfaces/Time -> integer nanoseconds."""
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
 class TransformListener:
@@ -112,7 +108,7 @@ class TransformListener:
                 rotation = transform.transform.rotation
                 stored = self.buffer.set_transform(
                     transform.header.frame_id, transform.child_frame_id,
-                    stamp_to_ns(transform.header.stamp),
+                    stamp_ns(transform.header.stamp),
                     (translation.x, translation.y, translation.z),
                     (rotation.x, rotation.y, rotation.z, rotation.w), static=static)
             except Exception as error:  # noqa: BLE001 - ValueError, or anything unforeseen

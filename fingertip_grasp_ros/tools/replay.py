@@ -7,14 +7,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fingertip_grasp_ros.core.geometry.cloud import PointCloud
-from fingertip_grasp_ros.core.perception.fusion import fuse_views
 from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
 from fingertip_grasp_ros.core.geometry.transform_buffer import TransformBuffer, TransformError
 from fingertip_grasp_ros.core.hand.urdf import UrdfModel
 from fingertip_grasp_ros.ros import messages
 from fingertip_grasp_ros.ros.bags import (
     BagError, BagWriter, cloud_topic, open_bag, read_clouds, read_transforms)
+from fingertip_grasp_ros.ros.cloud_views import CloudToPlan, cloud_to_plan
+from fingertip_grasp_ros.ros.parameters import NO_POINT
+from fingertip_grasp_ros.ros.plan_jobs import CloudItem, Refusal
 from fingertip_grasp_ros.ros.pointcloud2 import to_point_cloud
 
 #: The output bag's topics and their types.
@@ -49,10 +50,11 @@ def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
     clouds. Plan ``i`` uses the generator ``default_rng([seed, index])``, so a result does
     not depend on which other clouds ran.
 
-    With ``fuse`` > 1 each plan is on the newest ``fuse`` clouds merged
-    (:func:`~fingertip_grasp_ros.core.perception.fusion.fuse_views`): every cloud is brought into the
-    fixed frame of the bag's ``/tf`` (the root of the camera's frame tree) at its stamp, its
-    camera's origin there its viewpoint, and the grasps are in that frame.
+    With ``fuse`` > 1 each plan is on the newest ``fuse`` clouds merged the way the node
+    merges them with ``fuse_clouds`` (:class:`ViewFusion`): in the fixed frame of the bag's
+    ``/tf`` (the root of the camera's frame tree), each cloud moved there at its stamp with
+    its normals, pixels and view axis; a plan of one view alone is in the view's own frame.
+    The grasps are in the frame planned in.
 
     Raises
     ------
@@ -68,8 +70,7 @@ def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
     writer = records = None
     try:
         topic = cloud_topic(reader, topic)
-        transforms = _bag_transforms(reader) if fuse > 1 else None
-        recent = []
+        fusion = ViewFusion(_bag_transforms(reader), fuse) if fuse > 1 else None
         total = sum(c.msgcount for c in reader.connections if c.topic == topic)
         if jsonl_path:
             os.makedirs(os.path.dirname(os.path.abspath(jsonl_path)), exist_ok=True)
@@ -92,13 +93,14 @@ def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
                     record['frame_id'] = header.frame_id
                     try:
                         cloud = to_point_cloud(item.message)
-                        if transforms is not None:
-                            recent = (recent + [_in_fixed_frame(cloud, header, transforms)]
-                                      )[-fuse:]
-                            cloud = fuse_views(recent)
-                            record['fused'] = len(recent)
+                        if fusion is not None:
+                            planned = fusion.add(header, cloud)
+                            cloud = planned.cloud
+                            record['fused'] = planned.views
                     except (ValueError, TransformError) as error:
                         item.error = f'invalid cloud: {error}'
+                    except Refusal as refusal:
+                        item.error = f'invalid cloud: {refusal.message}'
                 if cloud is None:
                     summary.errors.append(f'{path}: message {item.index}: {item.error}')
                     record.update(success=False, reason=item.error)
@@ -120,8 +122,8 @@ def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
                                       quality=grasp.quality,
                                       reachability_residual=grasp.residual)
                         if writer is not None:
-                            _write_grasp(writer, hand, config, result, item.message.header,
-                                         item.timestamp_ns)
+                            _write_grasp(writer, hand, config, result, _in_frame(
+                                item.message.header, cloud.frame_id), item.timestamp_ns)
                 if records is not None:
                     records.write(json.dumps(record) + '\n')
                     records.flush()
@@ -158,16 +160,40 @@ def _bag_transforms(reader) -> TransformBuffer:
     return buffer
 
 
-def _in_fixed_frame(cloud: PointCloud, header, transforms: TransformBuffer) -> PointCloud:
-    """``cloud`` (a camera's view, in its frame) in the root frame of the camera's tree at the
-    cloud's stamp, the camera's origin its viewpoint."""
-    frame = header.frame_id
-    root = transforms.root_of(frame)
-    if root == frame:
-        raise TransformError(f'no transform brings frame "{frame}" into a fixed frame')
-    stamp = int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
-    moved = transforms.lookup(root, frame, stamp)
-    viewpoint = cloud.viewpoint if cloud.viewpoint is not None else np.zeros(3)
-    return PointCloud(moved.apply(cloud.points), frame_id=root,
-                      viewpoint=moved.apply(viewpoint[None])[0])
+def _in_frame(header, frame_id: str):
+    """A copy of ``header`` naming ``frame_id`` (a fused plan's grasps are in the fixed frame,
+    not the camera's)."""
+    return type(header)(stamp=header.stamp, frame_id=frame_id)
 
+
+class ViewFusion:
+    """The newest ``count`` clouds of a bag fused as the node fuses them
+    (:func:`~fingertip_grasp_ros.ros.cloud_views.cloud_to_plan`), in the root frame of each
+    cloud's tree of ``transforms``.
+
+    A cloud in a frame that is not optical and has no normals takes its own frame's origin as
+    its viewpoint (the node's ``sensor_frame`` set to the cloud's frame).
+    """
+
+    def __init__(self, transforms: TransformBuffer, count: int):
+        self.transforms = transforms
+        self.count = int(count)
+        self.recent: list = []   # CloudItem, newest first
+
+    def add(self, header, cloud) -> CloudToPlan:
+        """The cloud to plan on after ``cloud`` (with its message's ``header``) arrived.
+
+        Raises
+        ------
+        TransformError
+            When no transform of the bag brings the cloud's frame into a fixed frame.
+        Refusal
+            When the newest cloud cannot be moved into that frame at its stamp.
+        """
+        frame = header.frame_id
+        root = self.transforms.root_of(frame)
+        if root == frame:
+            raise TransformError(f'no transform brings frame "{frame}" into a fixed frame')
+        self.recent = [CloudItem(header, None, cloud)] + self.recent[:self.count - 1]
+        settings = {'sensor_frame': frame, 'viewpoint': NO_POINT, 'target_frame': root}
+        return cloud_to_plan(self.recent, settings, self.transforms.lookup)

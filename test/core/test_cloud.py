@@ -102,3 +102,31 @@ def test_load_errors_name_the_file(tmp_path):
     empty.write_text('')
     with pytest.raises(ValueError, match='empty.xyz'):
         load_cloud(empty)
+
+
+def test_a_moved_cloud_keeps_its_normals_pixels_and_view_axis_turned_with_it():
+    rng = np.random.default_rng(0)
+    points = rng.uniform(-0.05, 0.05, size=(50, 3))
+    normals = rng.normal(size=(50, 3))
+    pixels = rng.integers(0, 40, size=(50, 2))
+    cloud = PointCloud(points, normals, viewpoint=(0.0, 0.0, -0.5), frame_id='camera',
+                       view_axis=(0.0, 0.0, 1.0), pixels=pixels, image_shape=(40, 40),
+                       observed=np.arange(50) % 2 == 0)
+    angle = 0.7
+    rotation = np.array([[np.cos(angle), -np.sin(angle), 0.0],
+                         [np.sin(angle), np.cos(angle), 0.0], [0.0, 0.0, 1.0]])
+    moved = cloud.transformed(rotation, (1.0, 2.0, 3.0), frame_id='table')
+    assert moved.frame_id == 'table'
+    np.testing.assert_allclose(moved.points, points @ rotation.T + (1.0, 2.0, 3.0))
+    np.testing.assert_allclose(moved.normals, cloud.normals @ rotation.T)
+    np.testing.assert_allclose(moved.viewpoint, rotation @ (0.0, 0.0, -0.5) + (1.0, 2.0, 3.0))
+    np.testing.assert_allclose(moved.view_axis, (0.0, 0.0, 1.0))
+    np.testing.assert_array_equal(moved.pixels, pixels)
+    np.testing.assert_array_equal(moved.observed, cloud.observed)
+    assert moved.image_shape == (40, 40)
+    back = moved.transformed(rotation.T, -rotation.T @ (1.0, 2.0, 3.0), frame_id='camera')
+    np.testing.assert_allclose(back.points, points, atol=1e-12)
+    with pytest.raises(ValueError, match='rotation'):
+        cloud.transformed(2 * np.eye(3), (0.0, 0.0, 0.0), frame_id='table')
+    with pytest.raises(ValueError, match='translation'):
+        cloud.transformed(np.eye(3), (0.0, np.nan, 0.0), frame_id='table')

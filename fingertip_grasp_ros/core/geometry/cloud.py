@@ -153,6 +153,41 @@ class PointCloud:
     def with_normals(self, normals) -> PointCloud:
         return replace(self, normals=normals)
 
+    def transformed(self, rotation, translation, *, frame_id: str) -> PointCloud:
+        """The same cloud seen from ``frame_id``: every point ``rotation @ p + translation``.
+
+        Normals and the view axis turn with ``rotation``, the viewpoint moves with the points;
+        pixels, the image shape and the observed flags stay as they are (they name where a
+        point came from, not where it is).
+
+        Parameters
+        ----------
+        rotation : array-like, shape (3, 3)
+            Rotation from this cloud's frame to ``frame_id``.
+        translation : array-like, shape (3,)
+            This frame's origin in ``frame_id``, metres.
+        frame_id : str
+            The frame the new coordinates are in.
+
+        Raises
+        ------
+        ValueError
+            For a rotation that is not a proper rotation matrix or a non-finite translation.
+        """
+        rotation = np.asarray(rotation, dtype=float)
+        translation = np.asarray(translation, dtype=float).reshape(-1)
+        if rotation.shape != (3, 3) or not np.all(np.isfinite(rotation)) or not np.allclose(
+                rotation @ rotation.T, np.eye(3), atol=1e-6) or np.linalg.det(rotation) < 0:
+            raise ValueError(f'rotation must be a proper 3 x 3 rotation matrix, got {rotation}')
+        if translation.shape != (3,) or not np.all(np.isfinite(translation)):
+            raise ValueError(f'translation must be 3 finite numbers, got {translation}')
+        return replace(
+            self, points=self.points @ rotation.T + translation,
+            normals=None if self.normals is None else self.normals @ rotation.T,
+            viewpoint=None if self.viewpoint is None else rotation @ self.viewpoint + translation,
+            view_axis=None if self.view_axis is None else rotation @ self.view_axis,
+            frame_id=frame_id)
+
     def subset(self, index) -> PointCloud:
         """The cloud restricted to ``index`` (boolean mask or integer indices)."""
         normals = None if self.normals is None else self.normals[index]
