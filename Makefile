@@ -16,13 +16,14 @@ venv: $(STAMP)
 INTERFACE_FILES := $(wildcard interfaces/*/CMakeLists.txt interfaces/*/package.xml \
                      interfaces/*/msg/*.msg interfaces/*/srv/*.srv interfaces/*/action/*.action)
 
-$(STAMP): requirements.txt requirements-dev.txt requirements-interfaces.txt setup.py setup.cfg \
+$(STAMP): requirements.txt requirements-dev.txt requirements-interfaces.txt \
+          requirements-cluster.txt setup.py setup.cfg \
           package.xml scripts/system_deps.sh scripts/build_interfaces.py $(INTERFACE_FILES)
 	@bash scripts/system_deps.sh
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check --upgrade pip==26.3
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-dev.txt \
-	    -r requirements-interfaces.txt
+	    -r requirements-interfaces.txt -r requirements-cluster.txt
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	$(PY) scripts/build_interfaces.py
 	@touch $(STAMP)

@@ -17,6 +17,9 @@ setup(
         ('share/' + package_name + '/config', glob('config/*.yaml') + glob('config/*.xml')),
     ],
     install_requires=['setuptools'],
+    # optional: the Ray backend of `dataset`/`evaluate`, and the MuJoCo judge
+    # (requirements-cluster.txt pins both)
+    extras_require={'cluster': ['ray==2.61.0'], 'mujoco': ['mujoco==4.2.0']},
     zip_safe=True,
     maintainer='fingertip_grasp_ros maintainers',
     maintainer_email='maintainers@fingertip-grasp-ros.invalid',

@@ -279,7 +279,7 @@ def _command_replay(args) -> int:
 
 
 def _command_evaluate(args) -> int:
-    from fingertip_grasp_ros.tools import evaluate
+    from fingertip_grasp_ros.tools import backends, evaluate
     from fingertip_grasp_ros.tools.progress import ProgressBar
 
     objects = [name.strip() for name in args.objects.split(',') if name.strip()]
@@ -287,11 +287,11 @@ def _command_evaluate(args) -> int:
     methods = [name.strip() for name in args.methods.split(',') if name.strip()]
     rows = evaluate.evaluate(objects, radii, args.runs, args.out, methods=methods,
                              partial=args.partial, view=args.view, noise=_noise(args),
-                             jobs=args.jobs, seed=args.seed, friction=args.friction,
-                             max_rounds=args.max_rounds, time_budget=args.time_budget,
-                             table=args.table, fuse=args.fuse, completion=args.completion,
-                             protocol=args.protocol, settings=_settings(args.set),
-                             progress=ProgressBar('evaluating'))
+                             backend=backends.backend_from_args(args), seed=args.seed,
+                             friction=args.friction, max_rounds=args.max_rounds,
+                             time_budget=args.time_budget, table=args.table, fuse=args.fuse,
+                             completion=args.completion, protocol=args.protocol,
+                             settings=_settings(args.set), progress=ProgressBar('evaluating'))
     print(evaluate.markdown_table(rows), end='')
     print(f'tables: {os.path.join(args.out, "results.md")}, '
           f'{os.path.join(args.out, "results.csv")}; runs: {os.path.join(args.out, "runs.jsonl")}')
@@ -332,6 +332,7 @@ def _add_planner_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from fingertip_grasp_ros.tools import backends, dataset
     parser = argparse.ArgumentParser(
         prog='fingertip-grasp',
         description='Hierarchical Fingertip Space precision grasps for the Barrett hand.')
@@ -415,7 +416,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument('--fuse', type=int, default=1, metavar='K',
                             help='with --partial --table: merge K views evenly round the object')
     _add_view_argument(evaluation)
-    evaluation.add_argument('--jobs', type=int, default=1, help='processes')
+    backends.add_backend_arguments(evaluation)
     evaluation.add_argument('--seed', type=int, default=0)
     evaluation.add_argument('--out', default='out/evaluation', help='results folder (resumes)')
     evaluation.add_argument('--plot', action='store_true', help='write PNG figures')
@@ -427,8 +428,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_planner_arguments(evaluation)
     evaluation.set_defaults(handler=_command_evaluate)
 
-    objects = commands.add_parser('objects', help='list the built-in objects')
-    objects.set_defaults(handler=_command_objects)
+    commands.add_parser('objects', help='list the built-in objects').set_defaults(
+        handler=_command_objects)
+    dataset.add_dataset_command(commands)
     return parser
 
 

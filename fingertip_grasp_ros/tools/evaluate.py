@@ -20,7 +20,6 @@ from __future__ import annotations
 import csv
 import functools
 import json
-import multiprocessing
 import os
 import time
 from dataclasses import dataclass
@@ -220,22 +219,12 @@ def _read_records(path: str) -> list[dict]:
     return records
 
 
-def _run_all(tasks, jobs: int, out, tick) -> None:
-    """Run tasks (in ``jobs`` processes) and append each record as soon as it is done."""
-    if not tasks:
-        return
-    if jobs > 1:
-        with multiprocessing.get_context('spawn').Pool(min(jobs, len(tasks))) as pool:
-            records = pool.imap_unordered(run_task, tasks)
-            for record in records:
-                out.write(json.dumps(record) + '\n')
-                out.flush()
-                tick()
-    else:
-        for task in tasks:
-            out.write(json.dumps(run_task(task)) + '\n')
-            out.flush()
-            tick()
+def _run_all(tasks, backend, out, tick) -> None:
+    """Run tasks on the backend (:mod:`.backends`) and append each record as it is done."""
+    for record in backend.imap_unordered(run_task, tasks):
+        out.write(json.dumps(record) + '\n')
+        out.flush()
+        tick()
 
 
 def _refuse_other_scans(records, path: str, asked: dict) -> None:
@@ -251,13 +240,14 @@ def _refuse_other_scans(records, path: str, asked: dict) -> None:
 def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partial=False,
              view=None, noise=0.0, jobs=1, seed=0, friction=0.5, max_rounds=20,
              time_budget=10.0, table=False, fuse=1, completion='mirror', protocol=False,
-             settings=(), progress=lambda done, total: None) -> list[dict]:
+             settings=(), backend=None, progress=lambda done, total: None) -> list[dict]:
     """Run (or resume) the evaluation; returns the summary rows.
 
     ``table`` stands each object on a table the camera sees too; ``fuse`` merges that many
     views (evenly round the object) of a partial scan; ``completion`` is the planner's ('mirror',
-    'none')."""
+    'none'); ``backend`` runs the runs (:mod:`.backends`; default ``jobs`` local processes)."""
     from fingertip_grasp_ros.core.space.fingertip_space import fingertip_radius
+    from fingertip_grasp_ros.tools.backends import LocalBackend
     from fingertip_grasp_ros.sim.objects import object_mesh
 
     for name in objects:
@@ -296,8 +286,9 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
         count[0] += 1
         progress(count[0], total)
 
+    backend = backend or LocalBackend(jobs)
     with open(path, 'a') as out:
-        _run_all(tasks_for('hfts', {}) if 'hfts' in methods else [], jobs, out, tick)
+        _run_all(tasks_for('hfts', {}) if 'hfts' in methods else [], backend, out, tick)
         records = _read_records(path)
         budgets = {}
         for o in objects:
@@ -306,8 +297,8 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
                              if (r['object'], r['radius'], r['method']) == (o, rn, 'hfts')
                              and r['rounds']]
                 budgets[(o, rn)] = int(np.median(per_round)) if per_round else 300
-        _run_all([t for m in methods if m != 'hfts' for t in tasks_for(m, budgets)], jobs, out,
-                 tick)
+        _run_all([t for m in methods if m != 'hfts' for t in tasks_for(m, budgets)], backend,
+                 out, tick)
     records = _read_records(path)
     # every method with records here, so a baselines run after Algorithm 1's keeps its rows
     present = [m for m in METHODS if any(r['method'] == m for r in records)]
