@@ -5,9 +5,9 @@
 Each frame is one view of a built-in object standing on the table (sim/tabletop.py: 640x480,
 58 degree field of view, 0.6 m away, 40 degrees down, 1 mm noise, holes), packed as the
 organised PointCloud2 a camera driver publishes (NaN holes included). Per frame: the message
-decoded into a PointCloud (`ros/pointcloud2.to_point_cloud`), scene preparation (plane,
-clusters, target), normals, completion, the fingertip space and hierarchy, the collision
-surface, and the rounds; each frame is a new cloud (nothing cached). Default planner settings.
+decoded into a PointCloud (`ros/pointcloud2.to_point_cloud`), the depth clean-up (noise,
+flying pixels, smoothing), scene preparation (plane, clusters, target), normals, completion,
+the fingertip space and hierarchy, the collision surface, and the rounds; each frame is a new cloud (nothing cached). Default planner settings.
 Prints a Markdown table of medians.
 """
 import argparse
@@ -23,7 +23,7 @@ from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_point_cloud, to_r
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.tabletop import TabletopScene
 
-STAGES = ('scene', 'normals', 'completion', 'fingertip_space', 'hierarchy', 'surface',
+STAGES = ('depth', 'scene', 'normals', 'completion', 'fingertip_space', 'hierarchy', 'surface',
           'collision_object', 'search', 'realization')
 
 

@@ -13,6 +13,14 @@
     workspace_max: [.inf, .inf, .inf]
     # every link of the hand stays this far above the support plane; a number in [0, 0.05] m
     table_margin: 0.005
+    # an organised depth frame's ranges smoothed by a bilateral filter, or not (none); one of 'bilateral', 'none'
+    depth_smoothing: 'bilateral'
+    # depth noise the smoothing aims to leave; quieter frames are not smoothed; a number in (0, 0.01] m
+    residual_noise: 0.0005
+    # widest the depth smoothing may be (pixels, one standard deviation); a number in [0.5, 10] px
+    max_smoothing_px: 4.0
+    # pixels of its 5 x 5 window a depth pixel needs on its own surface (fewer: a flying pixel, dropped; 0: off); an integer in [0, 24]
+    flying_pixel_support: 7
     # completion; one of 'mirror', 'none'
     completion: 'mirror'
     # RANSAC inlier distance of the support plane (depth noise); a number in (0, 0.05] m

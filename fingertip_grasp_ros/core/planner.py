@@ -20,6 +20,8 @@ import numpy as np
 
 from fingertip_grasp_ros.core.geometry.cloud import (
     MAX_OBJECT_EXTENT, PointCloud, estimate_normals, voxel_downsample)
+from fingertip_grasp_ros.core.geometry.depth_image import (
+    CleanedDepth, DepthCleanupConfig, clean_depth)
 from fingertip_grasp_ros.core.grasp.disturbance import hull_mass
 from fingertip_grasp_ros.core.space.fingertip_space import (
     BARRETT_FINGERTIP_RADII, FingertipSpaceConfig, build_fingertip_space)
@@ -88,6 +90,10 @@ class PlannerConfig:
     workspace_min: tuple = SceneConfig.__dataclass_fields__['workspace_min']
     workspace_max: tuple = SceneConfig.__dataclass_fields__['workspace_max']
     table_margin: float = tunable(0.005, 0, 0.05, unit='m')
+    depth_smoothing: str = DepthCleanupConfig.__dataclass_fields__['depth_smoothing']
+    residual_noise: float = DepthCleanupConfig.__dataclass_fields__['residual_noise']
+    max_smoothing_px: float = DepthCleanupConfig.__dataclass_fields__['max_smoothing_px']
+    flying_pixel_support: int = DepthCleanupConfig.__dataclass_fields__['flying_pixel_support']
     completion: str = CompletionConfig.__dataclass_fields__['completion']
     plane_threshold: float = SceneConfig.__dataclass_fields__['plane_threshold']
     object_clearance: float = SceneConfig.__dataclass_fields__['object_clearance']
@@ -253,8 +259,8 @@ class Grasp:
 
 #: The :attr:`PlanResult.times` entries of the once-per-cloud work: those of
 #: :meth:`GraspPlanner.prepare`, and ``collision_object``, giving pybullet the surface.
-PREPARATION_STAGES = ('scene', 'normals', 'completion', 'fingertip_space', 'hierarchy', 'surface',
-                      'collision_object')
+PREPARATION_STAGES = ('depth', 'scene', 'normals', 'completion', 'fingertip_space', 'hierarchy',
+                      'surface', 'collision_object')
 
 
 @dataclass
@@ -288,6 +294,8 @@ class PlanResult:
         Each unit's cell at the level where the search starts (for drawing them).
     scene : Scene or None
         What scene preparation found: the support plane, the objects, the target.
+    depth : CleanedDepth or None
+        What the depth clean-up measured and did (its ``cloud`` is the cleaned frame).
     completion : str
         How the hidden side was completed: 'mirror' or 'none'.
     stopped : str
@@ -314,6 +322,7 @@ class PlanResult:
     unit_positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     unit_cells: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     scene: Scene | None = None
+    depth: CleanedDepth | None = None
     completion: str = 'none'
     stopped: str = ''
     unseen_side: np.ndarray | None = None
@@ -358,6 +367,7 @@ class PreparedCloud:
     surface_normals: SurfaceNormals | None
     times: dict
     completion: Completion | None = None
+    depth: CleanedDepth | None = None
 
 
 def cloud_digest(cloud: PointCloud, config: PlannerConfig) -> str:
@@ -371,7 +381,9 @@ def cloud_digest(cloud: PointCloud, config: PlannerConfig) -> str:
                         config.top_cells, config.alpha, config.max_normal_deviation_deg,
                         config.max_planarity, config.obstacle_voxel,
                         config.surface_spacing, config.surface_decimation,
-                        config.stage(SceneConfig))).encode())
+                        config.stage(SceneConfig), config.stage(DepthCleanupConfig))).encode())
+    if cloud.pixels is not None:  # the depth clean-up reads the image
+        digest.update(np.ascontiguousarray(cloud.pixels).tobytes())
     return digest.hexdigest()
 
 
@@ -458,13 +470,18 @@ class GraspPlanner:
         def starting(stage):
             if progress is not None:
                 progress(stage, 0, float('nan'))
+        starting('depth')
+        start = time.perf_counter()
+        depth = clean_depth(cloud, config.stage(DepthCleanupConfig))
+        cloud = depth.cloud
+        times['depth'] = time.perf_counter() - start
         starting('scene')
         start = time.perf_counter()
         scene = prepare_scene(cloud, config.stage(SceneConfig))
         times['scene'] = time.perf_counter() - start
         if scene.target is None:
             self._prepared = PreparedCloud(digest, scene, None, None, None, np.zeros((0, 3)),
-                                           None, times)
+                                           None, times, depth=depth)
             return self._prepared, True
         extent = float(np.max(scene.target.extent))
         if extent > MAX_OBJECT_EXTENT:
@@ -507,7 +524,7 @@ class GraspPlanner:
         obstacles = voxel_downsample(collision, config.obstacle_voxel).points
         self._prepared = PreparedCloud(digest, scene, working, hierarchy, surface, obstacles,
                                        SurfaceNormals(working.points, working.normals), times,
-                                       completion)
+                                       completion, depth)
         return self._prepared, True
 
     def _complete(self, cloud: PointCloud, working: PointCloud, scene: Scene) -> Completion:
@@ -562,6 +579,7 @@ class GraspPlanner:
             return result
         result.times.update({k: (v if fresh else 0.0) for k, v in prepared.times.items()})
         result.scene = scene = prepared.scene
+        result.depth = prepared.depth
         if scene.target is None:
             result.reason = f'no object above the support plane ({scene.describe()})'
             result.times['total'] = time.perf_counter() - started

@@ -79,6 +79,12 @@ _DESCRIPTIONS = {
               'or the largest',
     'workspace_min': 'lower corner (cloud frame) of the box objects are looked for in',
     'workspace_max': 'upper corner (cloud frame) of the box objects are looked for in',
+    'depth_smoothing': 'an organised depth frame\'s ranges smoothed by a bilateral filter, '
+                       'or not (none)',
+    'residual_noise': 'depth noise the smoothing aims to leave; quieter frames are not smoothed',
+    'max_smoothing_px': 'widest the depth smoothing may be (pixels, one standard deviation)',
+    'flying_pixel_support': 'pixels of its 5 x 5 window a depth pixel needs on its own surface '
+                            '(fewer: a flying pixel, dropped; 0: off)',
     'table_margin': 'every link of the hand stays this far above the support plane',
     'plane_threshold': 'RANSAC inlier distance of the support plane (depth noise)',
     'object_clearance': 'points lower than this above the support plane belong to it',

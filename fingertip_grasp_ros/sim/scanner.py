@@ -3,8 +3,9 @@
 A view is a pinhole camera looking at the object's centre; its pixels that hit nothing are NaN
 (as a real organised depth cloud has holes). Full clouds merge several views around the object;
 a partial cloud is one view. Noise is Gaussian along each pixel's viewing ray. The sensor may
-see other meshes beside the object (a table, :mod:`~fingertip_grasp_ros.sim.tabletop`), and
-may lose pixels as real depth cameras do (:class:`SensorHoles`).
+see other meshes beside the object (a table, :mod:`~fingertip_grasp_ros.sim.tabletop`), may
+lose pixels as real depth cameras do (:class:`SensorHoles`), and may return flying pixels
+between foreground and background at depth edges (:class:`FlyingPixels`).
 
 Frames: ``object`` is the mesh's frame; the camera's optical frame has z forward, x right and
 y down (REP 103's ``_optical`` convention).
@@ -84,6 +85,74 @@ class SensorHoles:
         return lost | nearer
 
 
+def _shifted(image: np.ndarray, rows: int, columns: int, fill) -> np.ndarray:
+    """``image`` moved so that entry (i, j) holds image[i + rows, j + columns]; ``fill``
+    outside."""
+    height, width = image.shape[:2]
+    out = np.full_like(image, fill)
+    out[max(-rows, 0):height - max(rows, 0), max(-columns, 0):width - max(columns, 0)] = \
+        image[max(rows, 0):height + min(rows, 0), max(columns, 0):width + min(columns, 0)]
+    return out
+
+
+@dataclass(frozen=True)
+class FlyingPixels:
+    """Points a depth camera returns between foreground and background at a depth edge: a
+    pixel whose footprint straddles the edge mixes both depths (time-of-flight), or its
+    stereo match or structured-light code slides off the edge.
+
+    A pixel beside a depth edge (a 4-neighbour nearer or farther by more than ``jump``) flies
+    with probability ``share``: its depth is moved a uniform fraction of the way towards that
+    neighbour's (the one across the largest jump), and it is returned even where
+    :class:`SensorHoles` would lose it in the edge's shadow.
+
+    Attributes
+    ----------
+    share : float
+        Probability that a pixel beside a depth edge flies. Range [0, 1].
+    jump : float
+        Depth step (m) between 4-neighbours that makes a depth edge.
+    """
+
+    share: float = 0.5
+    jump: float = 0.02
+
+    def __post_init__(self):
+        if not 0.0 <= self.share <= 1.0:
+            raise ValueError(f'flying-pixel share must be in [0, 1], got {self.share}')
+        if not self.jump > 0:
+            raise ValueError(f'flying-pixel jump must be positive, got {self.jump}')
+
+    def fly(self, depth: np.ndarray, rng: np.random.Generator):
+        """Flying pixels of a depth image (height, width; inf where nothing is hit).
+
+        Returns
+        -------
+        depth : ndarray, shape (height, width)
+            The depths with the flying pixels moved.
+        flying : ndarray of bool, shape (height, width)
+        across : ndarray of int, shape (height, width, 2)
+            (row, column) of the neighbour across each pixel's largest jump.
+        """
+        height, width = depth.shape
+        rows, columns = np.meshgrid(np.arange(height), np.arange(width), indexing='ij')
+        largest = np.zeros(depth.shape)
+        across = np.stack([rows, columns], axis=-1)
+        for step in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            neighbour = _shifted(depth, *step, np.inf)
+            with np.errstate(invalid='ignore'):  # inf - inf where both rays miss
+                jump = np.abs(neighbour - depth)
+            jump = np.where(np.isfinite(jump), jump, 0.0)
+            wider = jump > largest
+            largest = np.where(wider, jump, largest)
+            across[wider] = np.stack([rows, columns], axis=-1)[wider] + step
+        flying = (largest > self.jump) & (rng.random(depth.shape) < self.share)
+        other = np.where(flying, depth[across[..., 0], across[..., 1]], depth)
+        with np.errstate(invalid='ignore'):  # inf - inf where the ray missed
+            moved = depth + rng.random(depth.shape) * np.where(flying, other - depth, 0.0)
+        return moved, flying, across
+
+
 @dataclass(frozen=True, eq=False)
 class DepthView:
     """One organised depth image turned into points.
@@ -100,7 +169,10 @@ class DepthView:
         Columns are the optical frame's x, y, z axes in the object frame.
     hits : ndarray of int, shape (height, width), optional
         Which mesh each pixel saw: 0 the object, k the k-th of the sensor's surroundings, -1
-        nothing (or lost).
+        nothing (or lost). A flying pixel counts as the nearer of the two surfaces it lies
+        between (a segmentation of the image keeps it with that object).
+    flying : ndarray of bool, shape (height, width), optional
+        Pixels that are flying pixels (:class:`FlyingPixels`), not on any surface.
     """
 
     points: np.ndarray
@@ -108,6 +180,7 @@ class DepthView:
     camera_position: np.ndarray
     camera_rotation: np.ndarray
     hits: np.ndarray | None = None
+    flying: np.ndarray | None = None
 
     @property
     def valid(self) -> np.ndarray:
@@ -205,7 +278,8 @@ class VirtualDepthSensor:
         self._rays_optical = camera.ray_directions_optical()
 
     def view(self, direction=DEFAULT_VIEW_DIRECTION, noise_std: float = 0.0,
-             rng: np.random.Generator | None = None) -> DepthView:
+             rng: np.random.Generator | None = None,
+             flying_pixels: FlyingPixels | None = None) -> DepthView:
         """One view from ``direction`` (object frame, object towards camera), looking at the
         object's centre from ``camera.distance``.
 
@@ -216,6 +290,8 @@ class VirtualDepthSensor:
             Standard deviation in metres of Gaussian noise along each viewing ray.
         rng : numpy.random.Generator, optional
             Needed for reproducible noise.
+        flying_pixels : FlyingPixels, optional
+            Flying pixels at depth edges; none by default.
         """
         import open3d as o3d
         if noise_std < 0 or not np.isfinite(noise_std):
@@ -236,18 +312,26 @@ class VirtualDepthSensor:
         facing = np.einsum('hwk,hwk->hw', normals, rays_world)
         if self.holes is not None:
             missed |= self.holes.lost(depth, facing, rng)
+        flying = np.zeros(depth.shape, dtype=bool)
+        geometry = hits['geometry_ids'].numpy().astype(np.int64)
+        if flying_pixels is not None:
+            true_depth = depth
+            depth, flying, across = flying_pixels.fly(depth, rng)
+            missed &= ~flying
+            nearer = flying & (true_depth[across[..., 0], across[..., 1]] < true_depth)
+            geometry[nearer] = geometry[across[..., 0], across[..., 1]][nearer]
         if noise_std > 0:
             depth = depth + rng.normal(0.0, noise_std, size=depth.shape)
         points = eye + depth[..., None] * rays_world
         normals = np.where((facing > 0)[..., None], -normals, normals)
+        normals[flying] = -rays_world[flying]  # on no surface: facing the camera
         points[missed] = np.nan
         normals[missed] = np.nan
-        geometry = hits['geometry_ids'].numpy().astype(np.int64)
         which = np.full(max(self._geometry) + 2, -1)
         which[list(self._geometry)] = list(self._geometry.values())
         seen = which[np.clip(geometry, 0, len(which) - 1)]  # a miss is open3d's invalid id
         seen[missed] = -1
-        return DepthView(points, normals, eye, rotation, seen)
+        return DepthView(points, normals, eye, rotation, seen, flying)
 
     def partial_cloud(self, direction=DEFAULT_VIEW_DIRECTION, noise_std: float = 0.0,
                       rng: np.random.Generator | None = None, voxel: float | None = 0.002,

@@ -20,8 +20,8 @@ from scipy.spatial.transform import Rotation
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh, make_box, sample_surface
 from fingertip_grasp_ros.sim.scanner import (
-    DEFAULT_VIEW_DIRECTION, DepthCamera, DepthView, SensorHoles, VirtualDepthSensor,
-    view_direction)
+    DEFAULT_VIEW_DIRECTION, DepthCamera, DepthView, FlyingPixels, SensorHoles,
+    VirtualDepthSensor, view_direction)
 
 #: The table top's size (m): x, y, and its thickness below z = 0.
 TABLE_SIZE = (1.2, 0.8, 0.04)
@@ -151,8 +151,11 @@ class TabletopScene:
 
     def view(self, azimuth_deg: float = DEFAULT_AZIMUTH_DEG,
              elevation_deg: float = DEFAULT_ELEVATION_DEG, noise_std: float = DEFAULT_NOISE,
-             rng: np.random.Generator | None = None) -> TabletopView:
+             rng: np.random.Generator | None = None,
+             flying_pixels: FlyingPixels | None = None) -> TabletopView:
         """A depth frame from a camera at ``azimuth_deg`` around the object (from +x towards
-        +y) and ``elevation_deg`` above the table, looking at the object's centre."""
-        view = self._sensor.view(view_direction(azimuth_deg, elevation_deg), noise_std, rng)
+        +y) and ``elevation_deg`` above the table, looking at the object's centre, with
+        ``flying_pixels`` at its depth edges when given."""
+        view = self._sensor.view(view_direction(azimuth_deg, elevation_deg), noise_std, rng,
+                                 flying_pixels)
         return TabletopView(view, (view.camera_rotation, view.camera_position))

@@ -21,7 +21,7 @@ def test_progress_reports_stages_rounds_and_the_best_quality(manifold, milk_box_
     # realisation.
     prepared = [s for s in stages if s in PREPARATION_STAGES]
     assert prepared == [s for s in PREPARATION_STAGES if s in prepared]
-    assert prepared[0] == 'scene' and prepared[-1] == 'collision_object'
+    assert prepared[0] == 'depth' and prepared[-1] == 'collision_object'
     assert {'fingertip_space', 'hierarchy', 'surface'} <= set(prepared)
     searches = [rounds for stage, rounds, _ in calls if stage == 'search']
     assert searches == list(range(result.rounds))
