@@ -274,6 +274,16 @@ def _voxel_keys(points: np.ndarray, voxel: float) -> np.ndarray:
     return (index[:, 0] * span[1] + index[:, 1]) * span[2] + index[:, 2]
 
 
+def in_box(points: np.ndarray, low, high) -> np.ndarray:
+    """Indices (k,) of the points (n, 3) inside the axis-aligned box [low, high] (3,), (3,):
+    one axis at a time on the points still in, cheaper than one mask over the whole array."""
+    index = np.arange(len(points))
+    for axis in range(3):
+        values = points[index, axis]
+        index = index[(values >= low[axis]) & (values <= high[axis])]
+    return index
+
+
 def median_spacing(points: np.ndarray, tree: cKDTree | None = None) -> float:
     """Median nearest-neighbour distance of ``points`` (n, 3), metres; 0 for fewer than 2.
     ``tree``, a cKDTree of ``points`` the caller already has, saves building one."""
