@@ -37,6 +37,7 @@ from fingertip_grasp_ros.core.space.search import GraspObjective, SearchConfig, 
 from fingertip_grasp_ros.core.stopping import PlanningStopped, StopCheck
 from fingertip_grasp_ros.core.geometry.surface import reconstruct_surface
 from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
+from fingertip_grasp_ros.core.grasp.tracking import TrackingVerdict
 from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
 
 #: Clouds denser than this (metres) are thinned before normals, surface and clearance.
@@ -307,6 +308,10 @@ class PlanResult:
     next_viewpoint : ndarray, shape (3,) or None
         Where a second camera would see that side: the camera's position turned half way
         round the object about the table's normal (cloud frame, metres).
+    tracking : TrackingVerdict or None
+        From a :class:`~fingertip_grasp_ros.core.planner_tracking.GraspTracker`: whether the
+        grasp was re-validated from an earlier frame or planned anew, and why; None from
+        :meth:`GraspPlanner.plan` alone.
     """
 
     success: bool
@@ -327,6 +332,7 @@ class PlanResult:
     stopped: str = ''
     unseen_side: np.ndarray | None = None
     next_viewpoint: np.ndarray | None = None
+    tracking: TrackingVerdict | None = None
 
     @property
     def grasp(self) -> Grasp | None:
@@ -351,6 +357,7 @@ class PlanResult:
             'next_viewpoint': (None if self.next_viewpoint is None
                                else self.next_viewpoint.tolist()),
             'grasps': [g.to_dict() for g in self.grasps],
+            'tracking': None if self.tracking is None else self.tracking.to_dict(),
         }
 
 

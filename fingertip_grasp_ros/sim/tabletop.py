@@ -115,6 +115,18 @@ class TabletopView:
         rotation, origin = self.camera_pose
         return np.asarray(points, dtype=float) @ rotation.T + origin
 
+    def cloud_in(self, camera_pose, frame_id: str = 'camera_depth_optical') -> PointCloud:
+        """The frame in the optical frame of another camera pose (rotation (3, 3), origin
+        (3,) in the world): what a camera that stayed there while the object moved sees, to
+        within the few centimetres this camera followed the object by (it looks at the
+        object's centre)."""
+        rotation, origin = (np.asarray(v, dtype=float) for v in camera_pose)
+        cloud = self.optical_cloud(frame_id)
+        points = (self.to_world(cloud.points) - origin) @ rotation
+        own_rotation, own_origin = self.camera_pose
+        return PointCloud(points, viewpoint=(own_origin - origin) @ rotation,
+                          view_axis=rotation.T @ own_rotation[:, 2], frame_id=frame_id)
+
 
 class TabletopScene:
     """An object resting on a table, and a depth camera to look at it with.
