@@ -16,10 +16,13 @@ from fingertip_grasp_ros.core.space.fingertip_space import (
 )
 from fingertip_grasp_ros.core.space.hierarchy import FingertipHierarchy, HierarchyConfig, build_hierarchy
 from fingertip_grasp_ros.core.planner import Grasp, GraspPlanner, PlannerConfig, PlanResult
+from fingertip_grasp_ros.core.grasp.tracking import TrackingConfig, TrackingVerdict
+from fingertip_grasp_ros.core.planner_tracking import GraspTracker
 
 __all__ = [
     'PointCloud', 'load_cloud',
     'FingertipSpace', 'FingertipSpaceConfig', 'build_fingertip_space', 'fingertip_radius',
     'FingertipHierarchy', 'HierarchyConfig', 'build_hierarchy',
     'GraspPlanner', 'PlannerConfig', 'Grasp', 'PlanResult',
+    'GraspTracker', 'TrackingConfig', 'TrackingVerdict',
 ]
