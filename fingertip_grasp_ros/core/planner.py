@@ -26,13 +26,14 @@ from fingertip_grasp_ros.core.grasp.disturbance import hull_mass
 from fingertip_grasp_ros.core.space.fingertip_space import (
     BARRETT_FINGERTIP_RADII, FingertipSpaceConfig, build_fingertip_space)
 from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES
-from fingertip_grasp_ros.core.perception.completion import (
-    Completion, CompletionConfig, VisibilityMap, complete_by_symmetry)
+from fingertip_grasp_ros.core.perception.completion import Completion, CompletionConfig
+from fingertip_grasp_ros.core.perception.one_view import complete_view
 from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
 from fingertip_grasp_ros.core.space.hierarchy import HierarchyConfig, build_hierarchy
 from fingertip_grasp_ros.core.hand.reachability import ReachabilityConfig, load_or_build_manifold
 from fingertip_grasp_ros.core.grasp.realize import RealizationConfig, Realizer
-from fingertip_grasp_ros.core.perception.scene import Scene, SceneConfig, prepare_scene
+from fingertip_grasp_ros.core.perception.scene import Scene, SceneConfig
+from fingertip_grasp_ros.core.perception.support import prepare_supported_scene
 from fingertip_grasp_ros.core.space.search import GraspObjective, SearchConfig, multilevel_search
 from fingertip_grasp_ros.core.stopping import PlanningStopped, StopCheck
 from fingertip_grasp_ros.core.geometry.surface import reconstruct_surface
@@ -382,8 +383,8 @@ def cloud_digest(cloud: PointCloud, config: PlannerConfig) -> str:
     digest = hashlib.sha1(np.ascontiguousarray(cloud.points).tobytes())
     if cloud.has_normals:
         digest.update(np.ascontiguousarray(cloud.normals).tobytes())
-    if cloud.viewpoint is not None:
-        digest.update(cloud.viewpoint.tobytes())
+    for vector in (cloud.viewpoint, cloud.up):
+        digest.update(b'-' if vector is None else vector.tobytes())
     digest.update(repr((cloud.frame_id, config.fingertip_radius, config.levels,
                         config.top_cells, config.alpha, config.max_normal_deviation_deg,
                         config.max_planarity, config.obstacle_voxel,
@@ -484,7 +485,7 @@ class GraspPlanner:
         times['depth'] = time.perf_counter() - start
         starting('scene')
         start = time.perf_counter()
-        scene = prepare_scene(cloud, config.stage(SceneConfig))
+        scene = prepare_supported_scene(cloud, config.stage(SceneConfig))
         times['scene'] = time.perf_counter() - start
         if scene.target is None:
             self._prepared = PreparedCloud(digest, scene, None, None, None, np.zeros((0, 3)),
@@ -535,15 +536,10 @@ class GraspPlanner:
         return self._prepared, True
 
     def _complete(self, cloud: PointCloud, working: PointCloud, scene: Scene) -> Completion:
-        """The target completed by symmetry when it is one view on a support plane and
-        ``completion`` asks for it; else as it is."""
-        config = self.config.stage(CompletionConfig)
-        if (config.completion == 'none' or scene.plane is None or cloud.viewpoint is None
-                or not working.has_normals):
-            return Completion(working, 'none')
-        visibility = VisibilityMap(cloud.points, cloud.viewpoint, cloud.view_axis,
-                                   around=working.points)
-        return complete_by_symmetry(working, scene.plane, visibility, config)
+        """The target completed when it is one view on a support (seen or inferred) and
+        ``completion`` asks for it; else as it is, saying why
+        (:mod:`~fingertip_grasp_ros.core.perception.one_view`)."""
+        return complete_view(cloud, working, scene, self.config.stage(CompletionConfig))
 
     def plan(self, cloud: PointCloud, rng: np.random.Generator | None = None,
              cancel: threading.Event | None = None, deadline: float | None = None,

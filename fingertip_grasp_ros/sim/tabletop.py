@@ -106,6 +106,18 @@ class TabletopView:
         dropped, each point's pixel kept."""
         return self.view.optical_cloud(frame_id)
 
+    def segmented_cloud(self, frame_id: str = 'camera_depth_optical') -> PointCloud:
+        """The frame with only the object's pixels kept, as a perception pipeline's cluster
+        gives it: the optical frame, no normals, no table, each point's pixel kept."""
+        cloud = self.optical_cloud(frame_id)
+        rows, columns = cloud.pixels.T
+        return cloud.subset(self.object_mask()[rows, columns])
+
+    @property
+    def up_optical(self) -> np.ndarray:
+        """The table's up (its +z), in the camera's optical frame, shape (3,)."""
+        return self.camera_pose[0].T @ np.array([0.0, 0.0, 1.0])
+
     def object_mask(self) -> np.ndarray:
         """Pixels (height, width) that saw the object."""
         return self.view.hits == 0

@@ -64,6 +64,10 @@ class PointCloud:
     observed : array-like of bool, shape (N,), optional
         Whether each point was seen by a sensor (True) or inferred by shape completion
         (False); all observed when absent.
+    up : array-like, shape (3,), optional
+        Where up is (away from what the object rests on), in ``frame_id``; stored unit. Without
+        it and without a table in the cloud, a single view's up is estimated
+        (:mod:`~fingertip_grasp_ros.core.perception.support`).
 
     Raises
     ------
@@ -80,6 +84,7 @@ class PointCloud:
     pixels: np.ndarray | None = None
     image_shape: tuple | None = None
     observed: np.ndarray | None = None
+    up: np.ndarray | None = None
 
     def __post_init__(self):
         points = _as_points(self.points, 'points')
@@ -111,6 +116,12 @@ class PointCloud:
                 raise ValueError(f'view_axis must be 3 finite numbers, not all zero, got '
                                  f'{self.view_axis!r}')
             object.__setattr__(self, 'view_axis', axis / length)
+        if self.up is not None:
+            up = np.asarray(self.up, dtype=float).reshape(-1)
+            length = np.linalg.norm(up) if up.shape == (3,) else 0.0
+            if not (np.isfinite(length) and length > 1e-9):
+                raise ValueError(f'up must be 3 finite numbers, not all zero, got {self.up!r}')
+            object.__setattr__(self, 'up', up / length)
         if self.pixels is not None:
             pixels = np.asarray(self.pixels)
             if pixels.shape != (points.shape[0], 2) or not np.issubdtype(pixels.dtype,
@@ -329,7 +340,7 @@ def voxel_downsample(cloud: PointCloud, voxel: float) -> PointCloud:
 
 
 def load_cloud(path, *, mesh_samples: int = 30000, rng: np.random.Generator | None = None,
-               frame_id: str = 'object') -> PointCloud:
+               frame_id: str = 'object', viewpoint='file') -> PointCloud:
     """Load a point cloud file, or a mesh file sampled to a cloud.
 
     Parameters
@@ -343,6 +354,12 @@ def load_cloud(path, *, mesh_samples: int = 30000, rng: np.random.Generator | No
         For sampling a mesh; a fresh generator when omitted.
     frame_id : str
         The frame the file's coordinates are in.
+    viewpoint : 'file', None or array-like, shape (3,)
+        Where the sensor was. 'file': a PCD's ``VIEWPOINT`` (its position, and its rotation's
+        z as the optical axis); any other point file is a sensor's frame with the sensor at
+        the origin (PCL's convention), unless its points surround the origin (then it is a
+        merged scan); a mesh is a complete scan (no viewpoint). None: a merged scan. Three
+        numbers: the sensor's position in ``frame_id``.
 
     Raises
     ------
@@ -366,7 +383,8 @@ def load_cloud(path, *, mesh_samples: int = 30000, rng: np.random.Generator | No
     if suffix in MESH_SUFFIXES or (suffix == '.ply' and _ply_has_faces(path)):
         mesh = load_mesh(path)
         points, normals = sample_surface(mesh, mesh_samples, rng=rng)
-        return PointCloud(points, normals, frame_id=frame_id)
+        given = None if isinstance(viewpoint, str) else viewpoint
+        return PointCloud(points, normals, frame_id=frame_id, viewpoint=given)
     o3d_cloud = o3d.io.read_point_cloud(path, format='xyzn' if suffix == '.xyzn' else 'auto')
     points = np.asarray(o3d_cloud.points)
     if points.shape[0] == 0:
@@ -375,10 +393,40 @@ def load_cloud(path, *, mesh_samples: int = 30000, rng: np.random.Generator | No
     if normals is not None and np.any(np.linalg.norm(normals, axis=1) < 1e-9):
         _log.warning('%s: some normals are zero; ignoring the file\'s normals', path)
         normals = None
+    view_axis = None
+    if isinstance(viewpoint, str):
+        if viewpoint != 'file':
+            raise ValueError(f"viewpoint must be 'file', None or 3 numbers, got {viewpoint!r}")
+        viewpoint, view_axis = _pcd_viewpoint(path) if suffix == '.pcd' else (np.zeros(3), None)
+        if np.all(points.min(axis=0) < viewpoint) and np.all(points.max(axis=0) > viewpoint):
+            _log.info('%s: the points surround the sensor origin: taken as a merged scan', path)
+            viewpoint, view_axis = None, None
     try:
-        return PointCloud(points, normals, frame_id=frame_id)
+        return PointCloud(points, normals, frame_id=frame_id, viewpoint=viewpoint,
+                          view_axis=view_axis)
     except ValueError as error:
         raise ValueError(f'{path}: {error}') from None
+
+
+def _pcd_viewpoint(path: str) -> tuple[np.ndarray, np.ndarray | None]:
+    """A PCD header's ``VIEWPOINT tx ty tz qw qx qy qz``: the sensor's position (3,) and its
+    optical axis (the rotation's z, None for the identity); the origin when absent."""
+    with open(path, 'rb') as pcd:
+        header = pcd.read(4096).split(b'\nDATA')[0]
+    for line in header.splitlines():
+        fields = line.split()
+        if fields[:1] == [b'VIEWPOINT']:
+            try:
+                values = np.array([float(v) for v in fields[1:8]])
+            except ValueError:
+                values = np.zeros(0)
+            if values.shape != (7,) or not np.all(np.isfinite(values)):
+                raise ValueError(f'{path}: VIEWPOINT must be 7 numbers, got '
+                                 f'{line.decode(errors="replace")!r}')
+            w, x, y, z = values[3:] / max(np.linalg.norm(values[3:]), 1e-12)
+            axis = np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+            return values[:3], None if np.allclose(axis, (0, 0, 1)) else axis
+    return np.zeros(3), None
 
 
 def _ply_has_faces(path: str) -> bool:

@@ -191,15 +191,18 @@ class Completion:
         'mirror' or 'none'.
     hypotheses : list of MirrorHypothesis
         The kept hypotheses, the one ``cloud`` comes from first (empty with 'none').
+    note : str
+        Why there is no completion, and how to have one ('' when completed).
     """
 
     cloud: PointCloud
     method: str
     hypotheses: list = field(default_factory=list)
+    note: str = ''
 
     def describe(self) -> str:
         if self.method == 'none' or not self.hypotheses:
-            return 'no completion'
+            return 'no completion' + (f': {self.note}' if self.note else '')
         completed = int(np.count_nonzero(~self.cloud.observed_mask))
         return (f'completed by symmetry: {completed} of {len(self.cloud)} points inferred, '
                 f'{len(self.hypotheses)} hypotheses kept (scores '

@@ -128,18 +128,23 @@ class SupportPlane:
         Metres.
     points : int
         Cloud points on it (within the RANSAC threshold).
+    inferred : bool
+        True for a support the cloud does not show, under a segmented object
+        (:mod:`~fingertip_grasp_ros.core.perception.support`).
     """
 
     normal: np.ndarray
     offset: float
     points: int
+    inferred: bool = False
 
     def height(self, points) -> np.ndarray:
         """Signed height (m) of ``points`` (n, 3) above the plane, shape (n,)."""
         return np.asarray(points, dtype=float) @ self.normal + self.offset
 
     def to_dict(self) -> dict:
-        return {'normal': self.normal.tolist(), 'offset': self.offset, 'points': self.points}
+        return {'normal': self.normal.tolist(), 'offset': self.offset, 'points': self.points,
+                'inferred': self.inferred}
 
 
 @dataclass(frozen=True)
@@ -178,6 +183,10 @@ class Scene:
     target_index : int
         The target's index in ``objects`` (-1 without a plane or without objects).
     warnings : list of str
+    up : UpEstimate or None
+        Where up was taken to be, and why (:mod:`~fingertip_grasp_ros.core.perception.support`).
+    support_note : str
+        How the support was had when the cloud shows no table, or why there is none.
     """
 
     target: PointCloud | None
@@ -186,11 +195,16 @@ class Scene:
     objects: list = field(default_factory=list)
     target_index: int = -1
     warnings: list = field(default_factory=list)
+    up: object = None
+    support_note: str = ''
 
     def describe(self) -> str:
         """One line: the plane, the objects, which one was taken."""
-        if self.plane is None:
-            return 'no support plane: the cloud is taken as the object'
+        if self.plane is None or self.plane.inferred:
+            n = None if self.plane is None else self.plane.normal
+            return ('the cloud is taken as the object' + (f'; {self.support_note}' if
+                                                           self.support_note else '')
+                    + ('' if n is None else f' ({n[0]:.2f}, {n[1]:.2f}, {n[2]:.2f})'))
         n = self.plane.normal
         text = (f'support plane with normal ({n[0]:.2f}, {n[1]:.2f}, {n[2]:.2f}), '
                 f'{self.plane.points} points; ')
@@ -205,7 +219,8 @@ class Scene:
     def to_dict(self) -> dict:
         return {'plane': None if self.plane is None else self.plane.to_dict(),
                 'objects': len(self.objects), 'target': self.target_index,
-                'warnings': list(self.warnings), 'description': self.describe()}
+                'warnings': list(self.warnings), 'description': self.describe(),
+                'up': None if self.up is None else self.up.to_dict()}
 
 
 def _open3d_cloud(points):
