@@ -167,7 +167,7 @@ class PointCloud:
     def transformed(self, rotation, translation, *, frame_id: str) -> PointCloud:
         """The same cloud seen from ``frame_id``: every point ``rotation @ p + translation``.
 
-        Normals and the view axis turn with ``rotation``, the viewpoint moves with the points;
+        Normals, the view axis and up turn with ``rotation``, the viewpoint moves with the points;
         pixels, the image shape and the observed flags stay as they are (they name where a
         point came from, not where it is).
 
@@ -197,7 +197,7 @@ class PointCloud:
             normals=None if self.normals is None else self.normals @ rotation.T,
             viewpoint=None if self.viewpoint is None else rotation @ self.viewpoint + translation,
             view_axis=None if self.view_axis is None else rotation @ self.view_axis,
-            frame_id=frame_id)
+            up=None if self.up is None else rotation @ self.up, frame_id=frame_id)
 
     def subset(self, index) -> PointCloud:
         """The cloud restricted to ``index`` (boolean mask or integer indices)."""

@@ -202,8 +202,8 @@ class Scene:
         """One line: the plane, the objects, which one was taken."""
         if self.plane is None or self.plane.inferred:
             n = None if self.plane is None else self.plane.normal
-            return ('the cloud is taken as the object' + (f'; {self.support_note}' if
-                                                           self.support_note else '')
+            return (('no support plane: ' if n is None else '') + 'the cloud is taken as the '
+                    'object' + (f'; {self.support_note}' if self.support_note else '')
                     + ('' if n is None else f' ({n[0]:.2f}, {n[1]:.2f}, {n[2]:.2f})'))
         n = self.plane.normal
         text = (f'support plane with normal ({n[0]:.2f}, {n[1]:.2f}, {n[2]:.2f}), '

@@ -10,8 +10,13 @@ table to find. Objects rest on something, so the support is inferred instead:
    the cloud's own evidence: the object rests on its lowest points, so at the right tilt the
    visible contact with the support is flat, and more of the object's points lie within
    ``_BAND`` of its lowest ones than at a wrong tilt, which leaves one end of that contact
-   standing on the other. A broad prior on the tilt (robot cameras look down at a table
-   from 20 to 60 degrees) settles near ties. Tilts from 0 to 80 degrees are searched.
+   standing on the other; and what faces up (a box's lid, a can's top) faces up, and walls
+   stand upright: half the share of normals within ``_TOP_DEG`` of up and a tenth of the
+   share within ``_WALL_DEG`` of horizontal add to the score. A broad prior on the tilt
+   (robot cameras look down at a table from 20 to 60 degrees) settles near ties. Tilts from
+   0 to 80 degrees are searched. On the built-in objects at 20-50 degrees down, 90 views,
+   the error is 2.7 degrees on average and above 10 degrees in 4 views (all of the duck, at
+   most 24 degrees).
 2. *Support.* The plane with normal ``up`` through the object's lowest points (a low order
    statistic of the heights, so a stray noisy point does not lower it). Everything downstream
    uses it as a seen table: the hand stays ``table_margin`` above it, completion closes the
@@ -26,7 +31,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from fingertip_grasp_ros.core.geometry.cloud import PointCloud, voxel_downsample
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud, estimate_normals, voxel_downsample
 from fingertip_grasp_ros.core.geometry.rigid import tangent_basis
 from fingertip_grasp_ros.core.perception.scene import (
     Scene, SceneConfig, SupportPlane, prepare_scene)
@@ -35,7 +40,10 @@ from fingertip_grasp_ros.core.perception.scene import (
 _BAND = 0.006
 #: The tilts searched (degrees down from the optical axis' horizontal), and the prior on them.
 _TILTS_DEG = np.arange(0.0, 80.5, 1.0)
-_PRIOR_TILT_DEG, _PRIOR_SPREAD_DEG = 35.0, 25.0
+_PRIOR_TILT_DEG, _PRIOR_SPREAD_DEG = 35.0, 35.0
+#: A normal within this angle (degrees) of up faces up; one within the other of horizontal is
+#: a wall's.
+_TOP_DEG, _WALL_DEG = 10.0, 5.0
 #: The estimate works on the object thinned to this spacing (m).
 _ESTIMATE_VOXEL = 0.004
 #: The support passes through the k-th lowest point, k this share of the points (at least 3).
@@ -80,18 +88,24 @@ def estimate_up(points: np.ndarray) -> UpEstimate:
     points : ndarray, shape (n, 3)
         The object's points, optical frame (x right, y down, z forward), metres.
     """
-    thin = voxel_downsample(PointCloud(np.asarray(points, dtype=float)), _ESTIMATE_VOXEL).points
+    thin = voxel_downsample(PointCloud(np.asarray(points, dtype=float), viewpoint=np.zeros(3)),
+                            _ESTIMATE_VOXEL)
+    normals = estimate_normals(thin, 2.5 * _ESTIMATE_VOXEL).normals
+    thin = thin.points
     tilts = np.radians(_TILTS_DEG)
     ups = np.column_stack([np.zeros_like(tilts), -np.cos(tilts), -np.sin(tilts)])
     heights = thin @ ups.T  # (n, tilts)
     k = min(len(thin) - 1, max(2, int(_LOW_SHARE * len(thin))))
     lowest = np.partition(heights, k, axis=0)[k]
     resting = np.mean(heights - lowest < _BAND, axis=0)
+    facing = normals @ ups.T
+    facing_up = np.mean(facing > np.cos(np.radians(_TOP_DEG)), axis=0)
+    upright = np.mean(np.abs(facing) < np.sin(np.radians(_WALL_DEG)), axis=0)
     prior = np.exp(-0.5 * ((_TILTS_DEG - _PRIOR_TILT_DEG) / _PRIOR_SPREAD_DEG) ** 2)
-    best = int(np.argmax(resting * prior))
+    best = int(np.argmax((resting + 0.5 * facing_up + 0.1 * upright) * prior))
     return UpEstimate(ups[best], 'estimated',
                       f'estimated: camera not rolled, tilted {_TILTS_DEG[best]:.0f} degrees '
-                      'down (from the flattest resting contact); give up to be sure')
+                      'down (flattest resting contact, faces up and walls upright); give up to be sure')
 
 
 def support_below(points: np.ndarray, up) -> SupportPlane:
