@@ -1,6 +1,22 @@
-"""Shared fixtures: seeded generators and synthetic surfaces with known geometry."""
+"""Shared fixtures: seeded generators, synthetic surfaces with known geometry, and the stored
+grasps the physics tests run on."""
+import json
+from pathlib import Path
+from typing import NamedTuple
+
 import numpy as np
 import pytest
+
+
+class StoredGrasp(NamedTuple):
+    """A grasp planned once and kept in ``test/fixtures/stored_grasps.json``, with where it
+    came from (``provenance``: cloud, seed, commit, CPU, OpenBLAS kernel)."""
+
+    joint_positions: np.ndarray
+    preshape_positions: np.ndarray
+    position: np.ndarray
+    quat_xyzw: np.ndarray
+    provenance: dict
 
 
 @pytest.fixture
@@ -21,3 +37,14 @@ def milk_box_cloud():
     from fingertip_grasp_ros.sim.objects import load_object
     from fingertip_grasp_ros.sim.scanner import scan_object
     return scan_object(load_object('milk_box'), rng=np.random.default_rng(0))
+
+
+@pytest.fixture(scope='session')
+def stored_grasps():
+    """Fixed grasps by scene name (``'milk_box'``: object frame; ``'milk_box_on_table'``: the
+    world of the default tabletop scene). The physics tests take these rather than planning:
+    a plan's grasp differs between CPUs (test/fixtures/plan_stored_grasps.py)."""
+    path = Path(__file__).parent / 'fixtures' / 'stored_grasps.json'
+    return {scene: [StoredGrasp(*(np.asarray(g[k], dtype=float) for k in StoredGrasp._fields[:4]),
+                                provenance=g['provenance']) for g in grasps]
+            for scene, grasps in json.loads(path.read_text()).items()}

@@ -1,11 +1,11 @@
-"""The physics scene's finger drives, the hold test's phases and the disturbance protocol, on
-planned milk-box grasps."""
+"""The physics scene's finger drives, the hold test's phases and the disturbance protocol, on a
+stored milk-box grasp (planned once, test/fixtures/stored_grasps.json: a fresh plan's grasp
+differs between CPUs)."""
 import numpy as np
 import pytest
 
 from fingertip_grasp_ros.core.hand.barrett import DISTAL_LIMITS
 from fingertip_grasp_ros.core.geometry.mesh import make_box
-from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
 from fingertip_grasp_ros.sim.disturbance_test import DIRECTION_NAMES, disturbance_test
 from fingertip_grasp_ros.sim.grasp_scene import (
     ContactPhysics, FingerDrive, GraspScene, mass_properties)
@@ -21,11 +21,8 @@ def milk_box():
 
 
 @pytest.fixture(scope='module')
-def grasp(manifold, milk_box_cloud):
-    with GraspPlanner(PlannerConfig(), manifold=manifold) as planner:
-        result = planner.plan(milk_box_cloud, rng=np.random.default_rng(4))
-    assert result.success, result.reason
-    return result.grasp
+def grasp(stored_grasps):
+    return stored_grasps['milk_box'][0]
 
 
 def scene_for(mesh, grasp, **kwargs):
@@ -102,7 +99,7 @@ def test_a_hand_away_from_the_box_fails_on_closing(milk_box, grasp):
     assert [p.name for p in verdict.phases] == ['close']
 
 
-def test_the_disturbance_protocol_holds_a_planned_grasp_and_not_a_heavy_box(milk_box, grasp):
+def test_the_disturbance_protocol_holds_a_good_grasp_and_not_a_heavy_box(milk_box, grasp):
     light = disturbance_test(milk_box, grasp.joint_positions, grasp.position,
                              grasp.quat_xyzw, preshape_positions=grasp.preshape_positions,
                              density=100.0)

@@ -1,11 +1,12 @@
-"""The physics hold test: a planned grasp on the milk box holds through lift and shake; the
-same grasp drops a far heavier box; a hand that does not reach the object holds nothing."""
+"""The physics hold test: good grasps on the milk box hold through lift and shake; the same
+grasp drops a far heavier box; a hand that does not reach the object holds nothing. The grasps
+are stored (test/fixtures/stored_grasps.json, planned once): a fresh plan's grasp differs
+between CPUs."""
 import os
 
 import numpy as np
 import pytest
 
-from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
 from fingertip_grasp_ros.sim.convex_pieces import convex_decomposition
 from fingertip_grasp_ros.sim.held import held_test
 from fingertip_grasp_ros.sim.objects import load_object
@@ -17,25 +18,16 @@ def milk_box():
 
 
 @pytest.fixture(scope='module')
-def milk_box_grasps(manifold, milk_box_cloud):
-    with GraspPlanner(PlannerConfig(), manifold=manifold) as planner:
-        # about a third of the planner's grasps on the box are held (the evaluation's Held
-        # column): six seeds, of which 4, 5 and 6 hold
-        results = [planner.plan(milk_box_cloud, rng=np.random.default_rng(seed))
-                   for seed in range(1, 7)]
-    grasps = [r.grasp for r in results if r.success]
-    assert grasps, 'the planner found no grasp on the milk box'
-    return grasps
+def milk_box_grasps(stored_grasps):
+    return stored_grasps['milk_box']
 
 
-def test_a_planned_grasp_on_the_milk_box_holds_through_lift_and_shake(milk_box,
-                                                                      milk_box_grasps):
+def test_good_grasps_on_the_milk_box_hold_through_lift_and_shake(milk_box, milk_box_grasps):
     verdicts = [held_test(milk_box, g.joint_positions, g.position, g.quat_xyzw)
                 for g in milk_box_grasps]
-    held = [v for v in verdicts if v.held]
-    assert held, [v.reason for v in verdicts]
-    assert all(v.reason == '' and v.drift <= 0.03 for v in held)
-    assert held[0].mass == pytest.approx(400 * 0.07 * 0.07 * 0.2, rel=0.01)
+    assert all(v.held for v in verdicts), [v.reason for v in verdicts]
+    assert all(v.reason == '' and v.drift <= 0.03 for v in verdicts)
+    assert verdicts[0].mass == pytest.approx(400 * 0.07 * 0.07 * 0.2, rel=0.01)
 
 
 def test_a_much_heavier_box_is_not_held_by_the_same_grasp(milk_box, milk_box_grasps):
@@ -62,25 +54,18 @@ def test_convex_decomposition_is_cached_by_mesh(milk_box, tmp_path):
 
 
 def test_a_grasp_on_a_table_lifts_the_object_off_it_and_a_hand_in_the_table_fails(
-        manifold):
-    """The box stands on a table: a planned grasp closes on it resting there, and the lift
-    takes it off; the same hand lowered into the table fails on the table."""
+        stored_grasps):
+    """The box stands on a table: a grasp planned there closes on it resting there, and the
+    lift takes it off; the same hand lowered into the table fails on the table."""
+    from scipy.spatial.transform import Rotation
     from fingertip_grasp_ros.sim.tabletop import TabletopScene
     scene = TabletopScene(load_object('milk_box'))
-    frame = scene.view(rng=np.random.default_rng(0))
-    config = PlannerConfig(fingertip_radius=0.026, max_rounds=40, time_budget=600)
-    with GraspPlanner(config, manifold=manifold) as planner:
-        result = planner.plan(frame.optical_cloud(), rng=np.random.default_rng(0))
-    assert result.success, result.reason
-    from scipy.spatial.transform import Rotation
-    rotation, origin = frame.camera_pose
-    grasp = result.grasp
-    position = rotation @ grasp.position + origin
-    quat = (Rotation.from_matrix(rotation) * Rotation.from_quat(grasp.quat_xyzw)).as_quat()
+    grasp, = stored_grasps['milk_box_on_table']  # world frame
+    position, quat = grasp.position, grasp.quat_xyzw
     table = (np.array([0.0, 0.0, 1.0]), 0.0)
     verdict = held_test(scene.mesh, grasp.joint_positions, position, quat,
                         preshape_positions=grasp.preshape_positions, table=table)
-    assert verdict.phase != 'table'
+    assert verdict.held, verdict.reason  # the table is not in the way; the lift takes it off
     # lowered until the lowest pad of the pre-shaped hand is 1 cm into the table top
     from fingertip_grasp_ros.core.hand.pad_kinematics import PadKinematics
     pre = grasp.preshape_positions

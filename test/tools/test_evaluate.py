@@ -92,16 +92,21 @@ def test_evaluations_over_all_runs_count_a_failure_as_not_reached():
 
 
 def test_a_one_view_evaluation_plans_on_the_chosen_view(tmp_path, manifold):
-    """The bunny from the side (``--view 90,30``) shows surfaces a grasp can oppose; the run
-    records the view it planned on, and its cloud is a single view (fewer units)."""
+    """The bunny from the side (``--view 90,30``) shows surfaces a grasp can oppose; each run
+    records the view it planned on, and its cloud is a single view (fewer units). About 7 runs
+    in 8 find a stable grasp there in 10 rounds (which ones depends on the CPU), so of three
+    runs at least one must (all three failing: about 1 in 500)."""
     out = tmp_path / 'side'
-    args = ['evaluate', '--objects', 'bunny', '--runs', '1', '--radius', 'r2', '--methods',
+    args = ['evaluate', '--objects', 'bunny', '--runs', '3', '--radius', 'r2', '--methods',
             'hfts', '--max-rounds', '10', '--out', str(out), '--partial', '--view', '90,30']
     assert main(args) == 0
-    record, = [json.loads(line) for line in (out / 'runs.jsonl').read_text().splitlines()]
-    assert (record['partial'], record['view']) == (True, [90.0, 30.0])
-    assert 10 < record['units'] < 100  # the full bunny has 157 at r2
-    assert record['planned'] and record['stable']
+    records = [json.loads(line) for line in (out / 'runs.jsonl').read_text().splitlines()]
+    assert len(records) == 3
+    for record in records:
+        assert (record['partial'], record['view']) == (True, [90.0, 30.0])
+        assert 10 < record['units'] < 100  # the full bunny has 157 at r2
+        assert record['planned'] or not record['stable']
+    assert any(r['planned'] and r['stable'] for r in records), [r['reason'] for r in records]
 
 
 def test_a_mesh_file_is_evaluated_like_a_built_in_object(tmp_path, capsys, manifold):
