@@ -9,7 +9,8 @@ order to one :class:`GraspTracker`, as a node's automatic plans take the newest 
 - a static scene: the first frame is planned, then ``--frames`` frames with fresh depth noise
   each. Counted: frames whose answer re-validated the grasp, frames whose published grasp is
   the same grasp as the frame before (same contacts to 1 mm), and the time of a re-validation
-  (the rate it allows is 1 / that time);
+  (the rate it allows is 1 / that time), wall clock and the process's CPU time (on a
+  shared machine the wall clock includes waiting for a core);
 - the object moved 5 cm along the table (the camera staying where it was): the time from that
   frame to the next valid grasp, and whether it was a new plan.
 
@@ -62,30 +63,32 @@ def run_object(planner: GraspPlanner, name: str, frames: int, seed: int) -> dict
     tracker = GraspTracker(planner)
     rng = np.random.default_rng(seed)
     planned = tracker.update(static[0], rng=rng)
-    published, revalidated, same, times, reasons = planned.grasp, 0, 0, [], []
+    published, revalidated, same, times, cpu, reasons = planned.grasp, 0, 0, [], [], []
     for cloud in static[1:]:
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         result = tracker.update(cloud, rng=rng)
-        elapsed = time.perf_counter() - start
+        elapsed, used = time.perf_counter() - start, time.process_time() - start_cpu
         if result.tracking.revalidated:
             revalidated += 1
             times.append(elapsed)
+            cpu.append(used)
         else:
             reasons.append(result.tracking.reason)
         if result.success:
             same += same_grasp(published, result.grasp)
             published = result.grasp
-    start = time.perf_counter()
-    to_new, new_plan = float('nan'), False
+    start, start_cpu = time.perf_counter(), time.process_time()
+    to_new, to_new_cpu, new_plan = float('nan'), float('nan'), False
     for cloud in moved:
         result = tracker.update(cloud, rng=rng)
         if result.success:
             to_new = time.perf_counter() - start
+            to_new_cpu = time.process_time() - start_cpu
             new_plan = not result.tracking.revalidated
             break
     return {'name': name, 'planned': planned.success, 'frames': frames,
-            'revalidated': revalidated, 'same': same, 'times': times, 'reasons': reasons,
-            'to_new': to_new, 'new_plan': new_plan, 'moved_reason': result.tracking.reason}
+            'revalidated': revalidated, 'same': same, 'times': times, 'cpu': cpu,
+            'reasons': reasons, 'to_new': to_new, 'to_new_cpu': to_new_cpu, 'new_plan': new_plan, 'moved_reason': result.tracking.reason}
 
 
 def main():
@@ -102,9 +105,9 @@ def main():
         for name in args.objects.split(','):
             rows.append(run_object(planner, name, args.frames, args.seed))
     print('| object | first plan | re-validated | same grasp as the frame before | '
-          're-validation (median, p90) | rate it allows | moved 5 cm: to a valid grasp | '
-          'new plan |')
-    print('|---|---|---|---|---|---|---|---|')
+          're-validation (median, p90) | its CPU time (median) | rate it allows (wall, CPU) | '
+          'moved 5 cm: to a valid grasp (wall, CPU) | new plan |')
+    print('|---|---|---|---|---|---|---|---|---|')
     totals = [0, 0, 0]
     for row in rows:
         n = row['frames']
@@ -113,9 +116,11 @@ def main():
         totals[2] += row['same']
         median = np.median(row['times']) if row['times'] else float('nan')
         p90 = np.percentile(row['times'], 90) if row['times'] else float('nan')
+        cpu = np.median(row['cpu']) if row['cpu'] else float('nan')
         print(f'| {row["name"]} | {"grasp" if row["planned"] else "none"} | '
               f'{row["revalidated"]}/{n} | {row["same"]}/{n} | {median * 1000:.0f} ms, '
-              f'{p90 * 1000:.0f} ms | {1 / median:.1f} Hz | {row["to_new"]:.2f} s | '
+              f'{p90 * 1000:.0f} ms | {cpu * 1000:.0f} ms | {1 / median:.1f} Hz, '
+              f'{1 / cpu:.1f} Hz | {row["to_new"]:.2f} s, {row["to_new_cpu"]:.2f} s | '
               f'{"yes" if row["new_plan"] else "no: " + row["moved_reason"]} |')
     n, kept, same = totals
     for label, count in (('re-validated', kept), ('same grasp', same)):
