@@ -13,102 +13,9 @@ import time
 
 import numpy as np
 
-
-def _add_source_arguments(parser: argparse.ArgumentParser) -> None:
-    source = parser.add_mutually_exclusive_group()
-    source.add_argument('--object', default=None,
-                        help='a built-in object (see `fingertip-grasp objects`); default bunny')
-    source.add_argument('--cloud', default=None, metavar='FILE',
-                        help='a point cloud (.ply .pcd .xyz .xyzn) or mesh (.obj .stl) file')
-    parser.add_argument('--radius', default='r1',
-                        help='fingertip radius: r1 (11.5 mm), r2 (26 mm) or metres')
-    parser.add_argument('--partial', action='store_true',
-                        help='plan on a single virtual view of a built-in object')
-    _add_table_argument(parser)
-    _add_view_argument(parser)
-    _add_noise_argument(parser)
-    parser.add_argument('--seed', type=int, default=0, help='random seed')
-
-
-def _add_table_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument('--table', action='store_true',
-                        help='stand the built-in object on a table and take one 640x480 '
-                             'depth frame of it, table included, in the camera\'s optical '
-                             'frame, as a robot sees it')
-
-
-def _add_noise_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument('--noise', type=float, default=None, metavar='SIGMA',
-                        help='Gaussian depth noise in metres along the virtual sensor rays '
-                             '(default 0, 0.001 on a --table)')
-
-
-def _noise(args) -> float:
-    """The --noise asked for, or its default (1 mm for a table frame, else none)."""
-    noise = args.noise if args.noise is not None else (
-        0.001 if getattr(args, 'table', False) else 0.0)
-    if not (noise >= 0 and np.isfinite(noise)):
-        raise ValueError(f'--noise must be a non-negative number of metres, got {noise}')
-    return noise
-
-
-def _add_view_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument('--view', type=_view_angles, default=None, metavar='AZ,EL',
-                        help='with --partial: the camera at azimuth AZ and elevation EL, degrees '
-                             '(default -51,25: front right)')
-
-
-def _view_angles(text: str) -> tuple[float, float]:
-    """``AZ,EL`` in degrees, for --view."""
-    try:
-        azimuth, elevation = (float(part) for part in text.split(','))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f'expected AZIMUTH,ELEVATION in degrees (e.g. 90,30), got {text!r}') from None
-    if not (np.isfinite(azimuth) and -90.0 <= elevation <= 90.0):
-        raise argparse.ArgumentTypeError(
-            f'azimuth must be finite and elevation within [-90, 90] degrees, got {text!r}')
-    return azimuth, elevation
-
-
-def _view_direction(args):
-    """The --view direction (3,), or None; refused without --partial or --table."""
-    from fingertip_grasp_ros.sim.scanner import view_direction
-
-    if args.view is None:
-        return None
-    if not (args.partial or getattr(args, 'table', False)):
-        raise ValueError('--view chooses the camera of a single view: add --partial')
-    return view_direction(*args.view)
-
-
-def _load_source(args):
-    """The cloud named by --object/--cloud, and a label for it."""
-    from fingertip_grasp_ros.core.geometry.cloud import load_cloud
-    from fingertip_grasp_ros.sim.objects import load_object
-    from fingertip_grasp_ros.sim.scanner import scan_object
-
-    rng = np.random.default_rng(args.seed)
-    if args.cloud is not None:
-        if args.partial or args.noise or args.view is not None or args.table:
-            raise ValueError('--partial, --table, --view and --noise apply to built-in '
-                             'objects, not to --cloud')
-        return load_cloud(args.cloud, rng=rng), os.path.basename(args.cloud)
-    name = args.object or 'bunny'
-    noise = _noise(args)
-    view = _view_direction(args)
-    label = name + (' on a table' if args.table else '') + (
-        ' (partial view)' if args.partial and view is None and not args.table else '') + \
-        (f' (view from {args.view[0]:g}, {args.view[1]:g} degrees)' if view is not None
-         else '') + (f' (noise {noise * 1000:g} mm)' if noise else '')
-    if args.table:
-        from fingertip_grasp_ros.sim.tabletop import (
-            DEFAULT_AZIMUTH_DEG, DEFAULT_ELEVATION_DEG, TabletopScene)
-        azimuth, elevation = args.view or (DEFAULT_AZIMUTH_DEG, DEFAULT_ELEVATION_DEG)
-        frame = TabletopScene(load_object(name)).view(azimuth, elevation, noise, rng)
-        return frame.optical_cloud(), label
-    return scan_object(load_object(name), partial=args.partial, noise_std=noise,
-                       rng=rng, view=view), label
+from fingertip_grasp_ros.tools.sources import (
+    add_noise_argument, add_source_arguments, add_up_argument, add_view_argument, describe_view,
+    load_source, noise_of)
 
 
 def _command_space(args) -> int:
@@ -116,7 +23,7 @@ def _command_space(args) -> int:
     from fingertip_grasp_ros.core.space.hierarchy import build_hierarchy
     from fingertip_grasp_ros.tools.render import render_fingertip_space
 
-    cloud, label = _load_source(args)
+    cloud, label = load_source(args)
     start = time.perf_counter()
     space = build_fingertip_space(cloud, args.radius)
     space_time = time.perf_counter() - start
@@ -169,17 +76,23 @@ def _command_plan(args) -> int:
     from fingertip_grasp_ros.tools.render import render_grasp, render_trace
 
     radius = fingertip_radius(args.radius)
-    cloud, label = _load_source(args)
+    cloud, label = load_source(args)
     config = _planner_config(args, grasp_count=args.grasps)
     with GraspPlanner(config) as planner:
         _load_manifold(planner)
         result = planner.plan(cloud, rng=np.random.default_rng(args.seed))
-        surface = planner.prepare(cloud)[0].surface
+        prepared = planner.prepare(cloud)[0]
+        surface, completion = prepared.surface, prepared.completion
     times = result.times
     print(f'{label}: {len(cloud)} points, {result.unit_count} fingertip units at '
           f'r = {radius * 1000:.1f} mm')
-    if result.scene is not None and result.scene.plane is not None:
-        print(f'scene: {result.scene.describe()}; completion: {result.completion}')
+    print(f'view: {describe_view(cloud)}')
+    if result.scene is not None:
+        scene = result.scene
+        up = '' if scene.up is None else (f'; up {scene.up.source}: '
+                                          f'{np.round(scene.up.direction, 3).tolist()}')
+        print(f'scene: {scene.describe()}{up}')
+    print('completion: ' + ('none' if completion is None else completion.describe()))
     per_round = (times.get('search', 0) + times.get('realization', 0)) / max(result.rounds, 1)
     print(f'rounds {result.rounds}, {result.evaluations} objective evaluations, '
           f'{per_round:.3f} s per round; time: ' + ', '.join(
@@ -242,7 +155,7 @@ def _command_scan(args) -> int:
     from fingertip_grasp_ros.tools.progress import ProgressBar
 
     summary = record_scan(load_object(args.object), args.out, args.views,
-                          noise_std=_noise(args), storage=args.storage,
+                          noise_std=noise_of(args), storage=args.storage,
                           organized=args.organized, table=args.table,
                           rng=np.random.default_rng(args.seed),
                           progress=ProgressBar(f'scanning {args.object}'))
@@ -269,7 +182,7 @@ def _command_replay(args) -> int:
     out_bag = None if args.no_bag else (args.out_bag or os.path.join(args.out, 'grasps'))
     summary = replay_offline(args.bag, topic=args.topic, every=args.every, jsonl_path=jsonl,
                              out_bag=out_bag, config=_planner_config(args), seed=args.seed,
-                             fuse=args.fuse, progress=ProgressBar('planning'))
+                             fuse=args.fuse, progress=ProgressBar('planning'), up=args.up)
     for error in summary.errors:
         print(error, file=sys.stderr)
     print(f'{args.bag}: {summary.clouds} clouds, {summary.planned} planned, '
@@ -286,7 +199,7 @@ def _command_evaluate(args) -> int:
     radii = [name.strip() for name in args.radius.split(',') if name.strip()]
     methods = [name.strip() for name in args.methods.split(',') if name.strip()]
     rows = evaluate.evaluate(objects, radii, args.runs, args.out, methods=methods,
-                             partial=args.partial, view=args.view, noise=_noise(args),
+                             partial=args.partial, view=args.view, noise=noise_of(args),
                              backend=backends.backend_from_args(args), seed=args.seed,
                              friction=args.friction, max_rounds=args.max_rounds,
                              time_budget=args.time_budget, table=args.table, fuse=args.fuse,
@@ -307,6 +220,7 @@ def _command_evaluate(args) -> int:
 def _command_demo(args) -> int:
     args.object, args.cloud, args.partial, args.noise = 'bunny', None, False, 0.0
     args.view, args.table, args.completion = None, False, 'mirror'
+    args.segmented, args.viewpoint, args.up = False, 'file', None
     args.image = os.path.join(args.out, 'bunny_grasp.png')
     args.trace = os.path.join(args.out, 'bunny_trace.png')
     args.json = os.path.join(args.out, 'bunny_grasp.json')
@@ -346,12 +260,12 @@ def build_parser() -> argparse.ArgumentParser:
     demo.set_defaults(handler=_command_demo)
 
     space = commands.add_parser('space', help='build the fingertip space and its hierarchy')
-    _add_source_arguments(space)
+    add_source_arguments(space)
     space.add_argument('--image', default=None, metavar='PATH', help='write a PNG picture')
     space.set_defaults(handler=_command_space)
 
     plan = commands.add_parser('plan', help='plan a precision grasp')
-    _add_source_arguments(plan)
+    add_source_arguments(plan)
     plan.add_argument('--json', default=None, metavar='PATH', help='write the result as JSON')
     plan.add_argument('--image', default=None, metavar='PATH',
                       help='write a PNG of the hand grasping the object')
@@ -366,7 +280,7 @@ def build_parser() -> argparse.ArgumentParser:
     scan.add_argument('--object', default='bunny', help='a built-in object')
     scan.add_argument('--views', type=int, default=8, metavar='K', help='views around it')
     scan.add_argument('--out', required=True, metavar='BAG', help='the bag folder to create')
-    _add_noise_argument(scan)
+    add_noise_argument(scan)
     scan.add_argument('--table', action='store_true',
                       help='the object stands on a table the camera sees too (0.6 m away, '
                            '40 degrees down)')
@@ -390,6 +304,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help='plan on the newest K clouds merged, each brought into the fixed '
                              'frame of the bag\'s /tf at its stamp')
     replay.add_argument('--seed', type=int, default=0)
+    add_up_argument(replay)
     _add_planner_arguments(replay)
     replay.add_argument('--publish', action='store_true',
                         help='play the clouds onto the ROS graph instead (like ros2 bag play)')
@@ -408,14 +323,14 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument('--radius', default='r1,r2', help='comma-separated radii')
     evaluation.add_argument('--methods', default='hfts,flat,random',
                             help='hfts (Algorithm 1), flat, random')
-    _add_noise_argument(evaluation)
+    add_noise_argument(evaluation)
     evaluation.add_argument('--partial', action='store_true', help='plan on a single view')
     evaluation.add_argument('--table', action='store_true',
                             help='each object stands on a table the camera sees too; '
                                  'execution and the hold test run with the table')
     evaluation.add_argument('--fuse', type=int, default=1, metavar='K',
                             help='with --partial --table: merge K views evenly round the object')
-    _add_view_argument(evaluation)
+    add_view_argument(evaluation)
     backends.add_backend_arguments(evaluation)
     evaluation.add_argument('--seed', type=int, default=0)
     evaluation.add_argument('--out', default='out/evaluation', help='results folder (resumes)')

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -41,13 +41,17 @@ class ReplaySummary:
 def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
                    jsonl_path: str | None = None, out_bag: str | None = None,
                    config: PlannerConfig = PlannerConfig(), seed: int = 0,
-                   storage: str = 'sqlite3', fuse: int = 1, progress=None) -> ReplaySummary:
+                   storage: str = 'sqlite3', fuse: int = 1, progress=None,
+                   up=None) -> ReplaySummary:
     """Plan a grasp for every ``every``-th cloud of a bag.
 
     Writes one JSON line per considered cloud (stamp, success, reason, pose, joints,
     pre-shape, quality, time) and, when ``out_bag`` is given, a bag with ``grasp/pose``,
     ``grasp/joint_states``, ``grasp/preshape`` and ``grasp/markers`` stamped like their input
-    clouds. Plan ``i`` uses the generator ``default_rng([seed, index])``, so a result does
+    clouds. ``up`` (3,), in the clouds' frame, says where up is (a segmented view is then
+    planned on a support under it; without it a camera-frame view's up is estimated); each
+    record says which up and completion were used. Plan ``i`` uses the generator
+    ``default_rng([seed, index])``, so a result does
     not depend on which other clouds ran.
 
     With ``fuse`` > 1 each plan is on the newest ``fuse`` clouds merged the way the node
@@ -65,6 +69,9 @@ def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
         raise ValueError(f'--every must be at least 1, got {every}')
     if fuse < 1:
         raise ValueError(f'--fuse must be at least 1, got {fuse}')
+    if up is not None and fuse > 1:
+        raise ValueError('--up is in the clouds\' own frame; fused clouds are planned in the '
+                         'bag\'s fixed frame: give --up with --fuse 1')
     summary = ReplaySummary()
     reader = open_bag(path)
     writer = records = None
@@ -93,6 +100,8 @@ def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
                     record['frame_id'] = header.frame_id
                     try:
                         cloud = to_point_cloud(item.message)
+                        if up is not None:
+                            cloud = replace(cloud, up=up)
                         if fusion is not None:
                             planned = fusion.add(header, cloud)
                             cloud = planned.cloud
@@ -111,7 +120,10 @@ def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
                     summary.successes += result.success
                     record.update(success=result.success, reason=result.reason,
                                   rounds=result.rounds, time=result.times['total'],
-                                  fingertip_units=result.unit_count)
+                                  fingertip_units=result.unit_count,
+                                  completion=result.completion,
+                                  up=None if result.scene is None or result.scene.up is None
+                                  else result.scene.up.to_dict())
                     if result.success:
                         grasp = result.grasp
                         grasp_record = grasp.to_dict()
