@@ -19,7 +19,8 @@ import time
 
 import numpy as np
 
-from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+from fingertip_grasp_ros.core.planner import GraspPlanner
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.scanner import VirtualDepthSensor, scan_object, view_direction
 

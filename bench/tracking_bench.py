@@ -24,7 +24,8 @@ import time
 import fingertip_grasp_ros  # noqa: F401  (before numpy: one BLAS thread)
 import numpy as np
 
-from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+from fingertip_grasp_ros.core.planner import GraspPlanner
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.core.planner_tracking import GraspTracker
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.tabletop import TabletopScene

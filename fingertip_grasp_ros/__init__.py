@@ -15,7 +15,9 @@ from fingertip_grasp_ros.core.space.fingertip_space import (
     FingertipSpace, FingertipSpaceConfig, build_fingertip_space, fingertip_radius,
 )
 from fingertip_grasp_ros.core.space.hierarchy import FingertipHierarchy, HierarchyConfig, build_hierarchy
-from fingertip_grasp_ros.core.planner import Grasp, GraspPlanner, PlannerConfig, PlanResult
+from fingertip_grasp_ros.core.planner import GraspPlanner
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
+from fingertip_grasp_ros.core.planner_results import Grasp, PlanResult
 from fingertip_grasp_ros.core.grasp.tracking import TrackingConfig, TrackingVerdict
 from fingertip_grasp_ros.core.planner_tracking import GraspTracker
 

@@ -36,7 +36,9 @@ from fingertip_grasp_ros.core.grasp.tracking import (
     ClosureSettings, ObjectView, TrackingConfig, TrackingVerdict, check_on_frame)
 from fingertip_grasp_ros.core.hand.urdf import UrdfModel
 from fingertip_grasp_ros.core.perception.scene import Scene, SupportPlane
-from fingertip_grasp_ros.core.planner import _WORKING_VOXEL, Grasp, GraspPlanner, PlanResult
+from fingertip_grasp_ros.core.planner import GraspPlanner
+from fingertip_grasp_ros.core.planner_preparation import WORKING_VOXEL
+from fingertip_grasp_ros.core.planner_results import Grasp, PlanResult
 
 #: Fewest object points in the new frame's box for a registration.
 _MIN_POINTS = 30
@@ -179,7 +181,7 @@ class GraspTracker:
         if shift > 2 * config.track_shift:
             return refused(f'the object moved by about {shift * 100:.1f} cm', shift=shift)
         thinned = voxel_downsample(PointCloud(points, viewpoint=cloud.viewpoint,
-                                              frame_id=cloud.frame_id), _WORKING_VOXEL)
+                                              frame_id=cloud.frame_id), WORKING_VOXEL)
         if len(thinned) < _MIN_POINTS:
             return refused(f'{len(thinned)} points where the object was')
         motion = register(tracked.coarse, voxel_downsample(thinned, _REGISTRATION_VOXEL).points,

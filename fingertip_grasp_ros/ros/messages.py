@@ -17,7 +17,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fingertip_grasp_ros.core.planner import Grasp
+from fingertip_grasp_ros.core.planner_results import Grasp
 from fingertip_grasp_ros.core.geometry.rigid import tangent_basis
 from fingertip_grasp_ros.core.hand.urdf import UrdfModel
 

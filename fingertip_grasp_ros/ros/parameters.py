@@ -1,4 +1,4 @@
-"""ROS parameters derived from :class:`~fingertip_grasp_ros.core.planner.PlannerConfig`.
+"""ROS parameters derived from :class:`~fingertip_grasp_ros.core.planner_config.PlannerConfig`.
 
 One declaration per config field, with the field's default, unit and range in its
 descriptor, plus the node's own parameters (:data:`NODE_PARAMETERS`). Validation goes through
@@ -16,7 +16,7 @@ from rcl_interfaces.msg import (
     FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType)
 from rclpy.parameter import Parameter
 
-from fingertip_grasp_ros.core.planner import PlannerConfig
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.core.tunables import Range
 
 #: Config fields that cannot change at run time (the reachability manifold is built once).

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from fingertip_grasp_interfaces.srv import PlanGrasp
 
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
-from fingertip_grasp_ros.core.planner import PlanResult
+from fingertip_grasp_ros.core.planner_results import PlanResult
 from fingertip_grasp_ros.ros.stamps import stamp_ns, stamp_text  # noqa: F401 - re-exported
 
 #: The reason codes of PlanGrasp (service and action alike), by name.

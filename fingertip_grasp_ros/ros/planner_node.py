@@ -44,7 +44,9 @@ from visualization_msgs.msg import MarkerArray
 from fingertip_grasp_interfaces.action import PlanGrasp as PlanGraspAction
 from fingertip_grasp_interfaces.srv import PlanGrasp
 
-from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig, cloud_digest
+from fingertip_grasp_ros.core.planner import GraspPlanner
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
+from fingertip_grasp_ros.core.planner_preparation import cloud_digest
 from fingertip_grasp_ros.core.hand.reachability import load_or_build_manifold, manifold_cache_path
 from fingertip_grasp_ros.core.geometry.transform_buffer import (
     ExtrapolationPastError, RigidTransform, TransformError)

@@ -128,7 +128,7 @@ def _settings(items) -> tuple:
     field's type."""
     from dataclasses import fields
 
-    from fingertip_grasp_ros.core.planner import PlannerConfig
+    from fingertip_grasp_ros.core.planner_config import PlannerConfig
     kinds = {item.name: type(item.default) for item in fields(PlannerConfig)}
     pairs = []
     for item in items:
@@ -143,7 +143,7 @@ def _settings(items) -> tuple:
 
 def _planner_config(args, **overrides):
     from fingertip_grasp_ros.core.space.fingertip_space import fingertip_radius
-    from fingertip_grasp_ros.core.planner import PlannerConfig
+    from fingertip_grasp_ros.core.planner_config import PlannerConfig
     return PlannerConfig(fingertip_radius=fingertip_radius(args.radius), friction=args.friction,
                          max_rounds=args.max_rounds, time_budget=args.time_budget,
                          completion=args.completion, **overrides)

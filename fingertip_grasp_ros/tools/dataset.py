@@ -163,7 +163,8 @@ _WORKER = {}  # per process: the planner (with its manifold), by settings
 
 
 def _planner(settings: DatasetSettings):
-    from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+    from fingertip_grasp_ros.core.planner import GraspPlanner
+    from fingertip_grasp_ros.core.planner_config import PlannerConfig
     from fingertip_grasp_ros.core.space.fingertip_space import fingertip_radius
     if settings not in _WORKER:
         config = PlannerConfig(fingertip_radius=fingertip_radius(settings.radius),

@@ -63,7 +63,8 @@ def _resources(task: Task):
     """Per-process planners and true objects (each with its own pybullet client)."""
     from fingertip_grasp_ros.core.space.baselines import flat_search, random_search
     from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
-    from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+    from fingertip_grasp_ros.core.planner import GraspPlanner
+    from fingertip_grasp_ros.core.planner_config import PlannerConfig
     from fingertip_grasp_ros.sim.execute import TrueObject
     from fingertip_grasp_ros.sim.objects import object_mesh
 

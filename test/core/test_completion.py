@@ -4,7 +4,8 @@ import pytest
 from scipy.spatial import cKDTree
 
 from fingertip_grasp_ros.core.geometry.mesh import sample_surface
-from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+from fingertip_grasp_ros.core.planner import GraspPlanner
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.tabletop import TabletopScene
 

@@ -7,7 +7,8 @@ import pytest
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 from fingertip_grasp_ros.core.geometry.depth_image import (
     DepthCleanupConfig, clean_depth, estimate_depth_noise, RangeImage)
-from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+from fingertip_grasp_ros.core.planner import GraspPlanner
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.scanner import FlyingPixels, SensorHoles
 from fingertip_grasp_ros.sim.tabletop import TabletopScene

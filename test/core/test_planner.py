@@ -8,7 +8,9 @@ from numpy.testing import assert_allclose
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 from fingertip_grasp_ros.core.hand.barrett import FINGERTIP_LINKS, JOINT_NAMES
 from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
-from fingertip_grasp_ros.core.planner import PREPARATION_STAGES, GraspPlanner, PlannerConfig
+from fingertip_grasp_ros.core.planner import GraspPlanner
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
+from fingertip_grasp_ros.core.planner_results import PREPARATION_STAGES
 from fingertip_grasp_ros.core.grasp.quality import l1_quality
 from fingertip_grasp_ros.core.space.search import SearchConfig
 

@@ -3,7 +3,9 @@ import math
 
 import numpy as np
 
-from fingertip_grasp_ros.core.planner import PREPARATION_STAGES, GraspPlanner, PlannerConfig
+from fingertip_grasp_ros.core.planner import GraspPlanner
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
+from fingertip_grasp_ros.core.planner_results import PREPARATION_STAGES
 
 
 def test_progress_reports_stages_rounds_and_the_best_quality(manifold, milk_box_cloud):

@@ -6,7 +6,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
-from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+from fingertip_grasp_ros.core.planner import GraspPlanner
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.core.perception.scene import SupportPlane
 from fingertip_grasp_ros.sim.execute import TrueObject, execute_grasp
 from fingertip_grasp_ros.sim.objects import load_object

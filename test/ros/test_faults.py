@@ -156,7 +156,7 @@ def test_a_corrupted_reachability_cache_is_rebuilt_on_start(ros_context, spin, d
 
 
 def test_nothing_non_finite_is_ever_published():
-    from fingertip_grasp_ros.core.planner import Grasp
+    from fingertip_grasp_ros.core.planner_results import Grasp
     from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES
     good = dict(joint_names=JOINT_NAMES, joint_positions=np.zeros(8),
                 preshape_positions=np.zeros(8), position=np.zeros(3),

@@ -8,7 +8,7 @@ from std_msgs.msg import Header
 from visualization_msgs.msg import Marker
 
 from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES, coupled_joints
-from fingertip_grasp_ros.core.planner import Grasp
+from fingertip_grasp_ros.core.planner_results import Grasp
 from fingertip_grasp_ros.core.hand.urdf import UrdfModel
 from fingertip_grasp_ros.ros import messages
 

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from fingertip_grasp_ros.core.planner import PlannerConfig
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.ros.parameters import (
     NODE_PARAMETERS, parameter_declarations, validate_node_parameter, validated_config)
 

@@ -11,7 +11,8 @@ from fingertip_grasp_ros.tools.render import render_fingertip_space, render_gras
 
 
 def test_a_grasp_picture_shows_the_object_and_the_hand(tmp_path, manifold):
-    from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+    from fingertip_grasp_ros.core.planner import GraspPlanner
+    from fingertip_grasp_ros.core.planner_config import PlannerConfig
     mesh = load_object('milk_box')
     with GraspPlanner(PlannerConfig(fingertip_radius=0.026), manifold=manifold) as planner:
         result = planner.plan(scan_object(mesh), rng=np.random.default_rng(3))

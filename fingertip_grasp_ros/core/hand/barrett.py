@@ -54,7 +54,7 @@ def opened_flex(flex, opening: float) -> np.ndarray:
 
 def preshape_joints(joint_positions, opening: float, planned=None) -> np.ndarray:
     """The pre-shape (8,) a grasp closes from: ``planned`` (its
-    :attr:`~fingertip_grasp_ros.core.planner.Grasp.preshape_positions`) when given, else its
+    :attr:`~fingertip_grasp_ros.core.planner_results.Grasp.preshape_positions`) when given, else its
     joints (8,) with every finger opened by ``opening`` (a grasp recorded without one)."""
     if planned is not None:
         return np.asarray(planned, dtype=float)

@@ -1,0 +1,166 @@
+"""The once-per-cloud work of a plan: scene, normals, completion, fingertip space, hierarchy and
+collision surface (:func:`prepare_cloud`), and the digest the planner caches it under."""
+from __future__ import annotations
+
+import hashlib
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from fingertip_grasp_ros.core.geometry.cloud import (
+    MAX_OBJECT_EXTENT, PointCloud, estimate_normals, voxel_downsample)
+from fingertip_grasp_ros.core.geometry.depth_image import (
+    CleanedDepth, DepthCleanupConfig, clean_depth)
+from fingertip_grasp_ros.core.geometry.surface import reconstruct_surface
+from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
+from fingertip_grasp_ros.core.perception.completion import Completion, CompletionConfig
+from fingertip_grasp_ros.core.perception.one_view import complete_view
+from fingertip_grasp_ros.core.perception.scene import Scene, SceneConfig
+from fingertip_grasp_ros.core.perception.support import prepare_supported_scene
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
+from fingertip_grasp_ros.core.space.fingertip_space import (
+    FingertipSpaceConfig, build_fingertip_space)
+from fingertip_grasp_ros.core.space.hierarchy import HierarchyConfig, build_hierarchy
+
+#: Clouds denser than this (metres) are thinned before normals, surface and clearance.
+WORKING_VOXEL = 0.002
+#: Half the width of the Barrett's distal link (m): how far its edge reaches from a pad.
+PAD_HALF_WIDTH = 0.0115
+
+
+@dataclass(frozen=True, eq=False)
+class PreparedCloud:
+    """The per-cloud work the planner caches.
+
+    Attributes
+    ----------
+    digest : str
+        :func:`cloud_digest` of the cloud and settings it was made from.
+    scene : Scene
+    cloud : PointCloud or None
+        The target, thinned to :data:`WORKING_VOXEL`, with normals, completed (None when the
+        scene has no target).
+    hierarchy : FingertipHierarchy or None
+        None when the cloud has no fingertip units.
+    surface : TriangleMesh or None
+        The collision surface of the target and its obstacles (None below 3 units).
+    obstacle_points : ndarray, shape (P, 3)
+        The same, thinned to ``obstacle_voxel``, for the palm clearance.
+    surface_normals : SurfaceNormals or None
+    times : dict of str to float
+        Seconds of each stage that ran.
+    completion : Completion or None
+    depth : CleanedDepth or None
+        What the depth clean-up measured and did.
+    """
+
+    digest: str
+    scene: Scene
+    cloud: PointCloud | None
+    hierarchy: object
+    surface: object
+    obstacle_points: np.ndarray
+    surface_normals: SurfaceNormals | None
+    times: dict
+    completion: Completion | None = None
+    depth: CleanedDepth | None = None
+
+
+def cloud_digest(cloud: PointCloud, config: PlannerConfig) -> str:
+    """Identifies a cloud and the settings its cached work depends on."""
+    digest = hashlib.sha1(np.ascontiguousarray(cloud.points).tobytes())
+    if cloud.has_normals:
+        digest.update(np.ascontiguousarray(cloud.normals).tobytes())
+    for vector in (cloud.viewpoint, cloud.up):
+        digest.update(b'-' if vector is None else vector.tobytes())
+    digest.update(repr((cloud.frame_id, config.fingertip_radius, config.levels,
+                        config.top_cells, config.alpha, config.max_normal_deviation_deg,
+                        config.max_planarity, config.obstacle_voxel,
+                        config.surface_spacing, config.surface_decimation,
+                        config.stage(SceneConfig), config.stage(DepthCleanupConfig))).encode())
+    if cloud.pixels is not None:  # the depth clean-up reads the image
+        digest.update(np.ascontiguousarray(cloud.pixels).tobytes())
+    return digest.hexdigest()
+
+
+@contextmanager
+def timed(times: dict, stage: str, announce=None):
+    """Add the seconds the block takes to ``times[stage]``; call ``announce(stage)`` first
+    when given (a plan's progress callback)."""
+    if announce is not None:
+        announce(stage)
+    start = time.perf_counter()
+    try:
+        yield
+    finally:
+        times[stage] = times.get(stage, 0.0) + time.perf_counter() - start
+
+
+def prepare_cloud(cloud: PointCloud, config: PlannerConfig, digest: str,
+                  announce=None) -> PreparedCloud:
+    """Scene, normals, completion, fingertip space, hierarchy and collision surface of
+    ``cloud``; ``announce(stage)``, when given, is called as each stage starts.
+
+    Raises
+    ------
+    ValueError
+        When the object is too large for the hand, or no surface can be made of it.
+    """
+    times = {}
+    with timed(times, 'depth', announce):
+        depth = clean_depth(cloud, config.stage(DepthCleanupConfig))
+        cloud = depth.cloud
+    with timed(times, 'scene', announce):
+        scene = prepare_supported_scene(cloud, config.stage(SceneConfig))
+    if scene.target is None:
+        return PreparedCloud(digest, scene, None, None, None, np.zeros((0, 3)), None, times,
+                             depth=depth)
+    extent = float(np.max(scene.target.extent))
+    if extent > MAX_OBJECT_EXTENT:
+        raise ValueError(f'the object is {extent:.3g} m across, more than '
+                         f'{MAX_OBJECT_EXTENT:g} m: not one a Barrett hand grasps (are the '
+                         'units metres?)')
+    with timed(times, 'normals', announce):
+        working = voxel_downsample(scene.target, WORKING_VOXEL)
+        if not working.has_normals:
+            working = estimate_normals(working, radius=config.fingertip_radius / 2)
+    with timed(times, 'completion', announce):
+        completion = complete_view(cloud, working, scene, config.stage(CompletionConfig))
+        working = completion.cloud
+    with timed(times, 'fingertip_space', announce):
+        space = build_fingertip_space(working, config.fingertip_radius,
+                                      config.stage(FingertipSpaceConfig))
+        if scene.plane is not None:
+            # A pad lower than its distal link's half width (plus the margin) above the table
+            # puts the link in the table, whichever way the finger turns.
+            high = scene.plane.height(space.positions) >= config.table_margin + PAD_HALF_WIDTH
+            space = replace(space, positions=space.positions[high],
+                            normals=space.normals[high], observed=space.observed[high])
+    with timed(times, 'hierarchy', announce):
+        hierarchy = build_hierarchy(space, config.stage(HierarchyConfig)) if len(space) else None
+    with timed(times, 'surface', announce):
+        # The hand avoids the objects next to the target too: one collision surface of both.
+        collision = _with_obstacles(working, scene, config.fingertip_radius)
+        surface = (reconstruct_surface(collision, config.surface_spacing,
+                                       config.surface_decimation) if len(space) >= 3 else None)
+    obstacles = voxel_downsample(collision, config.obstacle_voxel).points
+    return PreparedCloud(digest, scene, working, hierarchy, surface, obstacles,
+                         SurfaceNormals(working.points, working.normals), times, completion,
+                         depth)
+
+
+def _with_obstacles(working: PointCloud, scene: Scene, radius: float) -> PointCloud:
+    """``working`` (the target, with normals) and the scene's obstacle points (their normals
+    estimated towards the same viewpoint), in one cloud for the collision surface."""
+    if len(scene.obstacles) == 0:
+        return working
+    others = voxel_downsample(PointCloud(scene.obstacles, viewpoint=working.viewpoint,
+                                         frame_id=working.frame_id), WORKING_VOXEL)
+    if len(others) < 3:
+        return working
+    others = estimate_normals(others, radius=radius / 2)
+    return PointCloud(np.vstack([working.points, others.points]),
+                      np.vstack([working.normals, others.normals]),
+                      viewpoint=working.viewpoint, frame_id=working.frame_id)
