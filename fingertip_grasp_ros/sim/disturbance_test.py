@@ -109,7 +109,8 @@ def disturbance_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *
                      force_per_kg: float = 10.0, seconds: float = 2.0,
                      translation_tolerance: float = 0.05, rotation_tolerance: float = 15.0,
                      centre_of_mass=None, urdf_path: str | None = None,
-                     directions=DIRECTIONS, names=DIRECTION_NAMES) -> DisturbanceVerdict:
+                     directions=DIRECTIONS, names=DIRECTION_NAMES,
+                     scene_type=GraspScene) -> DisturbanceVerdict:
     """Pre-grasp, grasp, squeeze, then a force along each axis (see the module docstring).
 
     Parameters
@@ -136,11 +137,13 @@ def disturbance_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *
         Metres and degrees from the initial pose.
     centre_of_mass : array-like, shape (3,), optional
         Object frame; default :func:`~fingertip_grasp_ros.sim.grasp_scene.mass_properties`'.
+    scene_type : type
+        The engine's scene, as in :func:`~fingertip_grasp_ros.sim.held.held_test`.
     """
     outcomes, mass, force = [], 0.0, 0.0
     checks = 10  # DexGraspBench: 10 checks of 50 steps in 2 s
     for direction, name in zip(np.asarray(directions, dtype=float), names):
-        with GraspScene(mesh, joint_positions, position, quat_xyzw,
+        with scene_type(mesh, joint_positions, position, quat_xyzw,
                         preshape_positions=preshape_positions,
                         preshape_opening=preshape_opening, density=density, physics=physics,
                         drive=drive, supported=False, centre_of_mass=centre_of_mass,

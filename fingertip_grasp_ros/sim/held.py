@@ -110,7 +110,7 @@ def held_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *,
               lift: float = 0.1, shake_g: float = 2.0, shake_hz: float = 4.0,
               drift_tolerance: float = 0.03, urdf_path: str | None = None,
               physics: ContactPhysics | None = None, drive: FingerDrive = BH8_282_DRIVE,
-              centre_of_mass=None, table=None) -> HeldResult:
+              centre_of_mass=None, table=None, scene_type=GraspScene) -> HeldResult:
     """Close, lift and shake in pybullet (see the module docstring).
 
     Parameters
@@ -150,9 +150,13 @@ def held_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *,
         The table the object stands on, ``(normal, offset)`` in the object frame: the fingers
         close on it resting there under gravity, a hand that touches the table fails
         (phase ``table``), and the lift takes it off the table.
+    scene_type : type
+        The physics engine's scene: :class:`GraspScene` (pybullet) or
+        :class:`~fingertip_grasp_ros.sim.mujoco_scene.MujocoGraspScene` (then ``physics`` is a
+        :class:`~fingertip_grasp_ros.sim.mujoco_hand.MujocoPhysics`).
     """
     physics = physics or ContactPhysics(friction=friction)
-    with GraspScene(mesh, joint_positions, position, quat_xyzw,
+    with scene_type(mesh, joint_positions, position, quat_xyzw,
                     preshape_positions=preshape_positions, preshape_opening=preshape_opening,
                     density=density, physics=physics, drive=drive, supported=True,
                     centre_of_mass=centre_of_mass, urdf_path=urdf_path, table=table) as scene:

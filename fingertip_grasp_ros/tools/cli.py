@@ -204,7 +204,8 @@ def _command_evaluate(args) -> int:
                              friction=args.friction, max_rounds=args.max_rounds,
                              time_budget=args.time_budget, table=args.table, fuse=args.fuse,
                              completion=args.completion, protocol=args.protocol,
-                             settings=_settings(args.set), progress=ProgressBar('evaluating'))
+                             physics=args.physics, settings=_settings(args.set),
+                             progress=ProgressBar('evaluating'))
     print(evaluate.markdown_table(rows), end='')
     print(f'tables: {os.path.join(args.out, "results.md")}, '
           f'{os.path.join(args.out, "results.csv")}; runs: {os.path.join(args.out, "runs.jsonl")}')
@@ -246,7 +247,7 @@ def _add_planner_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from fingertip_grasp_ros.tools import backends, dataset
+    from fingertip_grasp_ros.tools import backends, dataset, engines
     parser = argparse.ArgumentParser(
         prog='fingertip-grasp',
         description='Hierarchical Fingertip Space precision grasps for the Barrett hand.')
@@ -337,9 +338,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument('--plot', action='store_true', help='write PNG figures')
     evaluation.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                             help='another planner setting (a PlannerConfig field), repeatable')
-    evaluation.add_argument('--protocol', action='store_true',
-                            help='also judge each grasp by DexGraspBench\'s disturbance '
-                                 'protocol (10 N/kg for 2 s along +-x, +-y, +-z)')
+    engines.add_judge_arguments(evaluation)
     _add_planner_arguments(evaluation)
     evaluation.set_defaults(handler=_command_evaluate)
 

@@ -6,7 +6,7 @@ For every object: scan it fully with the virtual sensor, plan up to K grasps in 
 the true mesh: *Stable* (:func:`~fingertip_grasp_ros.sim.execute.execute_grasp`), *Held*
 (:func:`~fingertip_grasp_ros.sim.held.held_test`: lift and shake) and DexGraspBench's
 disturbance protocol (:func:`~fingertip_grasp_ros.sim.disturbance_test.disturbance_test`), in
-pybullet.
+pybullet and, with ``physics`` ``mujoco`` or ``both``, in MuJoCo (:mod:`.engines`).
 
 One task is one object (:func:`run_object`); a backend (:mod:`.backends`) runs the tasks in
 local processes or on a Ray cluster, and this process writes each object's file as its task
@@ -30,10 +30,10 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from fingertip_grasp_ros.tools.backends import LocalBackend
+from fingertip_grasp_ros.tools.engines import PHYSICS, engines_of, judge_physics
 
 SUFFIX = '.parquet'
 JUDGES = ('stable', 'held', 'protocol')
-PHYSICS = ('pybullet',)
 #: Columns that measure this machine's speed, not the grasp: left out when records from two
 #: runs are compared.
 TIMING_COLUMNS = ('plan_time', 'judge_time')
@@ -80,10 +80,6 @@ class DatasetSettings:
             raise ValueError(f'unknown judges {sorted(unknown)}; known: {", ".join(JUDGES)}')
         if self.physics not in PHYSICS:
             raise ValueError(f'--physics must be one of {", ".join(PHYSICS)}')
-
-    @property
-    def engines(self) -> tuple:
-        return (self.physics,)
 
 
 @dataclass(frozen=True)
@@ -206,8 +202,12 @@ def run_object(task: ObjectTask) -> ObjectRecords:
                                           friction=settings.friction)
                 row.update(stable=bool(execution.stable), true_quality=float(execution.quality),
                            execution=execution.reason)
-            for engine in settings.engines:
-                row.update(judge_physics(engine, mesh, grasp, settings))
+            for engine in engines_of(settings.physics):
+                row.update(judge_physics(engine, mesh, grasp.joint_positions,
+                                         grasp.preshape_positions, grasp.position,
+                                         grasp.quat_xyzw, friction=settings.friction,
+                                         held='held' in settings.judges,
+                                         protocol='protocol' in settings.judges))
             row.update(plan_time=plan_time, judge_time=time.perf_counter() - started)
             records.rows.append(row)
     return records
@@ -222,27 +222,6 @@ def _grasp_row(name: str, index: int, grasp, settings: DatasetSettings) -> dict:
             'contact_normals': grasp.contact_normals.ravel().tolist(),
             'quality': float(grasp.quality), 'psi': float(grasp.psi),
             'residual': float(grasp.residual), 'unbalanced': float(grasp.unbalanced)}
-
-
-def judge_physics(engine: str, mesh, grasp, settings: DatasetSettings) -> dict:
-    """The hold test and the protocol of one engine on one grasp, as columns named after it
-    (``held_pybullet``, ``protocol_held_mujoco``, …)."""
-    from fingertip_grasp_ros.sim.disturbance_test import disturbance_test
-    from fingertip_grasp_ros.sim.grasp_scene import ContactPhysics
-    from fingertip_grasp_ros.sim.held import held_test
-    physics = ContactPhysics(friction=settings.friction)
-    pose = dict(preshape_positions=grasp.preshape_positions, physics=physics)
-    columns = {}
-    if 'held' in settings.judges:
-        hold = held_test(mesh, grasp.joint_positions, grasp.position, grasp.quat_xyzw, **pose)
-        columns.update({f'held_{engine}': bool(hold.held), f'held_phase_{engine}': hold.phase,
-                        f'mass_{engine}': float(hold.mass)})
-    if 'protocol' in settings.judges:
-        verdict = disturbance_test(mesh, grasp.joint_positions, grasp.position,
-                                   grasp.quat_xyzw, **pose)
-        columns.update({f'protocol_held_{engine}': bool(verdict.held),
-                        f'protocol_failed_{engine}': ','.join(verdict.failed)})
-    return columns
 
 
 def write_object_file(path: str, records: ObjectRecords, settings: DatasetSettings) -> None:
@@ -295,6 +274,7 @@ def build_dataset(objects, out_dir: str, settings: DatasetSettings, *, backend=N
     objects = list(objects)
     for name in objects:
         object_mesh(name)  # an unknown object or a bad file fails here, before any work
+    engines_of(settings.physics)  # a missing engine fails here, before any work
     os.makedirs(out_dir, exist_ok=True)
     paths = {name: os.path.join(out_dir, object_label(name) + SUFFIX) for name in objects}
     skipped = []

@@ -26,6 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fingertip_grasp_ros.tools.engines import engines_of, mujoco_summary
+
 METHODS = ('hfts', 'flat', 'random')
 TOLERANCE_SAMPLES = 100
 
@@ -50,6 +52,7 @@ class Task:
     completion: str = 'mirror'
     protocol: bool = False  # also DexGraspBench's disturbance protocol
     settings: tuple = ()    # other PlannerConfig fields, as (name, value) pairs
+    physics: str = 'pybullet'  # the engines of the hold test and protocol (tools/engines.py)
 
     @property
     def key(self) -> tuple:
@@ -158,6 +161,7 @@ def run_task(task: Task) -> dict:
     from fingertip_grasp_ros.sim.disturbance_test import disturbance_test
     from fingertip_grasp_ros.sim.grasp_scene import ContactPhysics
     from fingertip_grasp_ros.sim.held import held_test
+    from fingertip_grasp_ros.tools.engines import judge_physics
 
     (mesh, truth, scene), planner = _resources(task)
     cloud, to_world = _scan(task, mesh, scene)
@@ -190,12 +194,17 @@ def run_task(task: Task) -> dict:
                       planned_quality=grasp.quality, grasp=grasp_record,
                       hand_in_table=execution.hand_in_table,
                       observed_contacts=grasp.observed_contacts)
+        if task.physics != 'pybullet':
+            record.update(judge_physics('mujoco', mesh, grasp.joint_positions,
+                                        grasp.preshape_positions, position, quat,
+                                        protocol=task.protocol))
         hold = held_test(mesh, grasp.joint_positions, position, quat,
                          preshape_positions=grasp.preshape_positions, friction=task.friction,
-                         table=truth.support)
-        record.update(held=hold.held, held_reason=hold.reason, held_drift=hold.drift,
-                      mass=hold.mass, held_phase=hold.phase)
-        if task.protocol:  # the field's common protocol (DexGraspBench), beside ours
+                         table=truth.support) if task.physics != 'mujoco' else None
+        if hold is not None:
+            record.update(held=hold.held, held_reason=hold.reason, held_drift=hold.drift,
+                          mass=hold.mass, held_phase=hold.phase)
+        if task.protocol and hold is not None:  # the field's protocol (DexGraspBench), beside ours
             verdict = disturbance_test(mesh, grasp.joint_positions, position, quat,
                                        preshape_positions=grasp.preshape_positions,
                                        physics=ContactPhysics(friction=task.friction))
@@ -241,7 +250,8 @@ def _refuse_other_scans(records, path: str, asked: dict) -> None:
 def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partial=False,
              view=None, noise=0.0, jobs=1, seed=0, friction=0.5, max_rounds=20,
              time_budget=10.0, table=False, fuse=1, completion='mirror', protocol=False,
-             settings=(), backend=None, progress=lambda done, total: None) -> list[dict]:
+             settings=(), backend=None, physics='pybullet',
+             progress=lambda done, total: None) -> list[dict]:
     """Run (or resume) the evaluation; returns the summary rows.
 
     ``table`` stands each object on a table the camera sees too; ``fuse`` merges that many
@@ -259,6 +269,8 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
         raise ValueError(f'unknown methods {sorted(unknown)}; known: {", ".join(METHODS)}')
     if runs < 1:
         raise ValueError(f'--runs must be at least 1, got {runs}')
+    if 'mujoco' in engines_of(physics) and table:
+        raise ValueError('--physics mujoco judges grasps without a table: drop --table')
     if view is not None and not partial:
         raise ValueError('--view chooses the camera of a single view: add --partial')
     view = None if view is None else tuple(float(angle) for angle in view)
@@ -277,7 +289,7 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
     def tasks_for(method, budgets):
         return [Task(o, rn, r, method, k, seed, partial, view, noise, friction, max_rounds,
                      time_budget, budgets.get((o, rn), 0), table, fuse, completion, protocol,
-                     tuple(settings))
+                     tuple(settings), physics)
                 for o in objects for rn, r in radii.items() for k in range(runs)
                 if (o, rn, method, k) not in done]
 
@@ -334,11 +346,13 @@ def summarise(records, objects, radii, methods) -> list[dict]:
                     'object': o, 'radius': rn, 'method': m, 'runs': len(group),
                     'units': int(np.median([r['units'] for r in group])),
                     'stable_pct': 100 * np.mean([r['stable'] for r in group]),
-                    'held_pct': 100 * np.mean([r.get('held', False) for r in group]),
+                    'held_pct': 100 * np.mean([r.get('held', False) for r in group])
+                    if any('held_reason' in r for r in group) or not passed else None,
                     'protocol_pct': (100 * np.mean([r.get('protocol_held', False)
                                                     for r in group])
                                      if any('protocol_held' in r for r in group) else None),
                     'planned_pct': 100 * len(passed) / len(group),
+                    **mujoco_summary(group),
                     # the paper's reading of Stable %: of the grasps that were executed
                     'executed_stable_pct': (100 * np.mean([r['stable'] for r in passed])
                                             if passed else None),
@@ -369,6 +383,9 @@ def summarise(records, objects, radii, methods) -> list[dict]:
 COLUMNS = [('object', 'Object'), ('radius', 'r'), ('method', 'method'), ('units', '#units'),
            ('stable_pct', 'Stable %'), ('rounds', 'Rounds'), ('time_per_round', 'Time/Round'),
            ('held_pct', 'Held %'), ('protocol_pct', 'Held, DexGraspBench %'),
+           ('held_mujoco_pct', 'Held, MuJoCo %'),
+           ('protocol_mujoco_pct', 'DexGraspBench, MuJoCo %'),
+           ('engines_agree_pct', 'engines agree %'),
            ('prepare_time', 'prepare'), ('runs', 'runs'),
            ('planned_pct', 'planned %'),
            ('executed_stable_pct', 'stable % of planned'), ('time_to_grasp', 'time to grasp'),
@@ -381,8 +398,7 @@ COLUMNS = [('object', 'Object'), ('radius', 'r'), ('method', 'method'), ('units'
 def _cell(key, value) -> str:
     if value is None:
         return '–'
-    if key in ('stable_pct', 'held_pct', 'planned_pct', 'executed_stable_pct',
-               'completed_contacts', 'protocol_pct'):
+    if key.endswith('_pct') or key == 'completed_contacts':
         return f'{value:.0f}'
     if key in ('time_per_round', 'time_to_grasp', 'prepare_time'):
         return f'{value:.2f} s'
