@@ -247,7 +247,7 @@ def _add_planner_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from fingertip_grasp_ros.tools import backends, dataset, engines
+    from fingertip_grasp_ros.tools import backends, dataset, dexgraspbench_export, engines
     parser = argparse.ArgumentParser(
         prog='fingertip-grasp',
         description='Hierarchical Fingertip Space precision grasps for the Barrett hand.')
@@ -345,6 +345,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands.add_parser('objects', help='list the built-in objects').set_defaults(
         handler=_command_objects)
     dataset.add_dataset_command(commands)
+    dexgraspbench_export.add_export_command(commands)
     return parser
 
 
