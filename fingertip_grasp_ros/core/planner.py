@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import threading
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -159,7 +160,9 @@ class GraspPlanner:
             return result
         result.times.update({k: (v if fresh else 0.0) for k, v in prepared.times.items()})
         result.scene = scene = prepared.scene
-        result.depth = prepared.depth
+        # what the clean-up found, not the cleaned frame: answers are kept (a node keeps its
+        # last ones), and a 640x480 frame is 9 MiB
+        result.depth = None if prepared.depth is None else replace(prepared.depth, cloud=None)
         if scene.target is None:
             result.reason = f'no object above the support plane ({scene.describe()})'
             result.times['total'] = time.perf_counter() - started

@@ -138,7 +138,8 @@ class PlanResult:
     scene : Scene or None
         What scene preparation found: the support plane, the objects, the target.
     depth : CleanedDepth or None
-        What the depth clean-up measured and did (its ``cloud`` is the cleaned frame).
+        What the depth clean-up measured and did; its ``cloud`` is None (the result does not
+        keep the cleaned frame).
     completion : str
         How the hidden side was completed: 'mirror' or 'none'.
     stopped : str

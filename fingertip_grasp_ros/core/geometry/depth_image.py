@@ -88,8 +88,9 @@ class CleanedDepth:
 
     Attributes
     ----------
-    cloud : PointCloud
-        The cleaned cloud (the input itself when nothing was done).
+    cloud : PointCloud or None
+        The cleaned cloud (the input itself when nothing was done); None in a plan's result,
+        which keeps only what the clean-up measured.
     noise : float or None
         Estimated depth noise (m, one standard deviation along the rays) before smoothing;
         None for a cloud that is not an organised frame.
@@ -99,7 +100,7 @@ class CleanedDepth:
         Spatial width (pixels) of the smoothing; 0 when the frame was not smoothed.
     """
 
-    cloud: PointCloud
+    cloud: PointCloud | None
     noise: float | None
     flying_pixels: int = 0
     smoothing_px: float = 0.0
