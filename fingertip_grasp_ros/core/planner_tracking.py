@@ -37,6 +37,7 @@ from fingertip_grasp_ros.core.grasp.tracking import (
 from fingertip_grasp_ros.core.hand.urdf import UrdfModel
 from fingertip_grasp_ros.core.perception.scene import Scene, SupportPlane
 from fingertip_grasp_ros.core.planner import GraspPlanner
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.core.planner_preparation import WORKING_VOXEL
 from fingertip_grasp_ros.core.planner_results import Grasp, PlanResult
 
@@ -66,6 +67,8 @@ class TrackedPlan:
         The centre of mass the planner judged force closure about.
     torque_scale : float
     frame_id : str
+    config : PlannerConfig
+        The planner's settings the grasps were planned with.
     """
 
     result: PlanResult
@@ -77,6 +80,7 @@ class TrackedPlan:
     centre: np.ndarray
     torque_scale: float
     frame_id: str
+    config: PlannerConfig
 
 
 def moved_grasp(grasp: Grasp, motion: RigidMotion) -> Grasp:
@@ -151,7 +155,8 @@ class GraspTracker:
         self._tracked = TrackedPlan(result, observed, coarse, observed.min(axis=0),
                                     observed.max(axis=0), prepared.scene.plane,
                                     np.asarray(space.centroid, dtype=float),
-                                    max(float(space.object_radius), 1e-3), cloud.frame_id)
+                                    max(float(space.object_radius), 1e-3), cloud.frame_id,
+                                    self.planner.config)
 
     def revalidate(self, cloud: PointCloud) -> PlanResult:
         """The tracked grasps re-validated on ``cloud``; unsuccessful (``tracking.reason``
@@ -170,6 +175,8 @@ class GraspTracker:
             return result
         if tracked is None:
             return refused('no grasp was being tracked')
+        if self.planner.config != tracked.config:
+            return refused('the planner\'s settings changed since the grasp was planned')
         if cloud.frame_id != tracked.frame_id:
             return refused(f'the frame is "{cloud.frame_id}", the grasp is in '
                            f'"{tracked.frame_id}"')

@@ -146,6 +146,17 @@ def test_another_frame_id_is_not_tracked(tracker, first_frame):
     assert not refused.success and 'elsewhere' in refused.tracking.reason
 
 
+def test_changed_planner_settings_plan_again(tracker, planner, first_frame):
+    from dataclasses import replace
+    config = planner.config
+    try:
+        planner.config = replace(config, friction=config.friction / 2)
+        refused = tracker.revalidate(first_frame.optical_cloud())
+    finally:
+        planner.config = config
+    assert not refused.success and 'settings changed' in refused.tracking.reason
+
+
 def test_nothing_tracked_is_said(planner, first_frame):
     refused = GraspTracker(planner).revalidate(first_frame.optical_cloud())
     assert not refused.success and refused.tracking.reason == 'no grasp was being tracked'
