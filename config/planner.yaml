@@ -5,14 +5,14 @@
   ros__parameters:
     # fingertip pad radius r (Barrett r1 = 0.0115, r2 = 0.026); a number in (0.002, 0.1] m
     fingertip_radius: 0.0115
-    # which object on the support plane to grasp: the one nearest the optical axis, or the largest; one of 'nearest', 'largest'
-    target: 'nearest'
-    # lower corner (cloud frame) of the box objects are looked for in; three numbers (x, y, z), infinite for an unbounded side, m
-    workspace_min: [-.inf, -.inf, -.inf]
-    # upper corner (cloud frame) of the box objects are looked for in; three numbers (x, y, z), infinite for an unbounded side, m
-    workspace_max: [.inf, .inf, .inf]
     # every link of the hand stays this far above the support plane; a number in [0, 0.05] m
     table_margin: 0.005
+    # spacing of the object points for the palm clearance; a number in [0.001, 0.05] m
+    obstacle_voxel: 0.01
+    # spacing of the cloud points the collision surface is made of; a number in [0.001, 0.05] m
+    surface_spacing: 0.003
+    # largest quadric error (area-weighted squared distance) an edge collapse of the collision surface may add (0: no simplification); a number in [0, 1e-08] m^4
+    surface_decimation: 1.0e-11
     # an organised depth frame's ranges smoothed by a bilateral filter, or not (none); one of 'bilateral', 'none'
     depth_smoothing: 'bilateral'
     # depth noise the smoothing aims to leave; quieter frames are not smoothed; a number in (0, 0.01] m
@@ -21,46 +21,52 @@
     max_smoothing_px: 4.0
     # pixels of its 5 x 5 window a depth pixel needs on its own surface (fewer: a flying pixel, dropped; 0: off); an integer in [0, 24]
     flying_pixel_support: 7
-    # completion; one of 'mirror', 'none'
-    completion: 'mirror'
     # RANSAC inlier distance of the support plane (depth noise); a number in (0, 0.05] m
     plane_threshold: 0.005
     # points lower than this above the support plane belong to it; a number in [0, 0.05] m
     object_clearance: 0.005
     # points closer than this belong to one object; a number in (0.002, 0.2] m
     cluster_distance: 0.015
+    # which object on the support plane to grasp: the one nearest the optical axis, or the largest; one of 'nearest', 'largest'
+    target: 'nearest'
+    # lower corner (cloud frame) of the box objects are looked for in; three numbers (x, y, z), infinite for an unbounded side, m
+    workspace_min: [-.inf, -.inf, -.inf]
+    # upper corner (cloud frame) of the box objects are looked for in; three numbers (x, y, z), infinite for an unbounded side, m
+    workspace_max: [.inf, .inf, .inf]
     # other objects within this distance of the target are obstacles; a number in [0, 2] m
     obstacle_radius: 0.3
-    # Coulomb friction coefficient mu; a number in [0, 5]
-    friction: 0.5
-    # edges of each linearised friction cone for the reported Q; an integer in [3, 64]
-    cone_edges: 8
-    # cone edges while searching (4 is a conservative, faster bound); an integer in [3, 64]
-    search_cone_edges: 4
-    # Algorithm 1 refinement steps per level (paper: 100); an integer in [1, 100000]
-    max_iterations: 100
-    # T of the acceptance probability, Eq. 6; a number in (0, 10]
-    temperature: 0.01
-    # -beta of Psi = Q + beta R (paper: 0.4); a number in [0, 100]
-    reachability_weight: 0.4
-    # gamma: Psi penalty per metre of palm intrusion (0: the paper's Psi); a number in [0, 10000] 1/m
-    clearance_weight: 100.0
-    # nearest reachability samples considered per hypothesis; an integer in [1, 1000]
-    clearance_candidates: 4
-    # metres of pad error that weigh like one unit of normal error; a number in [0, 1] m
-    normal_weight: 0.02
-    # children combinations tried per extension step; an integer in [1, 100000]
-    max_extension_candidates: 512
+    # 'mirror': one view on a support plane is completed by symmetry, 'none': plan on what was seen; one of 'mirror', 'none'
+    completion: 'mirror'
+    # fingertip unit filter: mean normal deviation limit; a number in (0, 90) deg
+    max_normal_deviation_deg: 25.0
+    # fingertip unit filter: RMS distance from the plane, in r; a number in (0, 1) r
+    max_planarity: 0.1
     # hierarchy levels below the root (paper: 4); an integer in [1, 8]
     levels: 4
     # cells at the coarsest searched level (paper: 20); an integer in [2, 1000]
     top_cells: 20
     # weight of normals against positions in the clustering, in object sizes; a number in [0, 10] object sizes
     alpha: 1.0
-    # fingertip unit filter: mean normal deviation limit; a number in (0, 90) deg
-    max_normal_deviation_deg: 25.0
-    # fingertip unit filter: RMS distance from the plane, in r; a number in (0, 1) r
-    max_planarity: 0.1
+    # Algorithm 1 refinement steps per level (paper: 100); an integer in [1, 100000]
+    max_iterations: 100
+    # T of the acceptance probability, Eq. 6; a number in (0, 10]
+    temperature: 0.01
+    # -beta of Psi = Q + beta R (paper: 0.4); a number in [0, 100]
+    reachability_weight: 0.4
+    # Coulomb friction coefficient mu; a number in [0, 5]
+    friction: 0.5
+    # edges of each linearised friction cone for the reported Q; an integer in [3, 64]
+    cone_edges: 8
+    # children combinations tried per extension step; an integer in [1, 100000]
+    max_extension_candidates: 512
+    # cone edges while searching (4 is a conservative, faster bound); an integer in [3, 64]
+    search_cone_edges: 4
+    # gamma: Psi penalty per metre of palm intrusion (0: the paper's Psi); a number in [0, 10000] 1/m
+    clearance_weight: 100.0
+    # nearest reachability samples considered per hypothesis; an integer in [1, 1000]
+    clearance_candidates: 4
+    # metres of pad error that weigh like one unit of normal error; a number in [0, 1] m
+    normal_weight: 0.02
     # realisation descent evaluations per variable; an integer in [1, 1000]
     descent_iterations: 20
     # flexion each finger opens by before closing; a number in [0, 2.44] rad
@@ -97,6 +103,10 @@
     edge_angle_deg: 75.0
     # how far the descent may move the spread from its start sample's; a number in [0, 3.15] rad
     spread_window: 0.5
+    # how far the palm may withdraw along its approach to clear the object; a number in [0, 0.1] m
+    back_off: 0.02
+    # step of the palm's withdrawal when it touches the object (back_off); a number in (0, 0.1] m
+    back_off_step: 0.002
     # most object weights the closing torques may leave unbalanced; a number in [0, 1000]
     max_unbalanced: 100.0
     # share of mu the friction cones get against the weight-sized loads; a number in (0, 1]
@@ -109,10 +119,6 @@
     disturbance_tolerance: 0.01
     # the object's mass for the load checks (0: its hull at 400 kg/m^3); a number in [0, 100] kg
     object_mass: 0.0
-    # how far the palm may withdraw along its approach to clear the object; a number in [0, 0.1] m
-    back_off: 0.02
-    # step of the palm's withdrawal when it touches the object (back_off); a number in (0, 0.1] m
-    back_off_step: 0.002
     # samples of the reachability manifold; an integer in [10, 1e+07] (read-only)
     reachability_samples: 20000
     # tip contacts: normal turned from the pad's towards the finger (0: off); a number in [0, 90] deg (read-only)
@@ -125,12 +131,6 @@
     time_budget: 10.0
     # k best distinct grasps published on grasp/candidates; an integer in [1, 100]
     grasp_count: 1
-    # spacing of the object points for the palm clearance; a number in [0.001, 0.05] m
-    obstacle_voxel: 0.01
-    # spacing of the cloud points the collision surface is made of; a number in [0.001, 0.05] m
-    surface_spacing: 0.003
-    # largest quadric error (area-weighted squared distance) an edge collapse of the collision surface may add (0: no simplification); a number in [0, 1e-08] m^4
-    surface_decimation: 1.0e-11
     # plan every new cloud as it arrives (latest wins)
     auto_plan: true
     # seconds a plan may take before it stops with a timeout; a number in (0, 3600] s

@@ -28,7 +28,7 @@ from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
 from fingertip_grasp_ros.core.hand.reachability import load_or_build_manifold
 from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.core.planner_preparation import (
-    PreparedCloud, cloud_digest, prepare_cloud, timed)
+    PreparationSettings, PreparedCloud, cloud_digest, prepare_cloud, preparation_key, timed)
 from fingertip_grasp_ros.core.planner_results import PREPARATION_STAGES, Grasp, PlanResult
 from fingertip_grasp_ros.core.space.search import GraspObjective, SearchConfig, multilevel_search
 from fingertip_grasp_ros.core.stopping import PlanningStopped, StopCheck
@@ -104,24 +104,30 @@ class GraspPlanner:
     def prepare(self, cloud: PointCloud, progress=None) -> tuple[PreparedCloud, bool]:
         """Scene, fingertip space, hierarchy and collision surface of ``cloud``
         (:func:`~fingertip_grasp_ros.core.planner_preparation.prepare_cloud`), cached for the
-        last cloud; and whether they were just computed (False: from the cache).
-        ``progress(stage, 0, nan)``, when given, is called as each stage starts.
+        last cloud under a key of the cloud and every setting the work reads (so a changed
+        :attr:`config` is never served stale work); and whether they were just computed
+        (False: from the cache). ``progress(stage, 0, nan)``, when given, is called as each
+        stage starts.
 
         Raises
         ------
         ValueError
             When the object is too large for the hand, or no surface can be made of it.
         """
-        digest = cloud_digest(cloud, self.config)
-        if self._prepared is not None and self._prepared.digest == digest:
+        return self._prepare(cloud, cloud_digest(cloud), progress)
+
+    def _prepare(self, cloud: PointCloud, digest: str, progress) -> tuple[PreparedCloud, bool]:
+        settings = PreparationSettings.of(self.config)
+        key = preparation_key(digest, settings)
+        if self._prepared is not None and self._prepared.key == key:
             return self._prepared, False
         announce = None if progress is None else (lambda stage: progress(stage, 0, float('nan')))
-        self._prepared = prepare_cloud(cloud, self.config, digest, announce)
+        self._prepared = prepare_cloud(cloud, settings, key, announce)
         return self._prepared, True
 
     def plan(self, cloud: PointCloud, rng: np.random.Generator | None = None,
              cancel: threading.Event | None = None, deadline: float | None = None,
-             progress=None) -> PlanResult:
+             progress=None, seed: int | None = None) -> PlanResult:
         """Plan up to ``grasp_count`` grasps on ``cloud``.
 
         Parameters
@@ -129,6 +135,7 @@ class GraspPlanner:
         cloud : PointCloud
             The object, in its sensor's or any frame; normals are estimated when missing.
         rng : numpy.random.Generator, optional
+            The plan's randomness (a fresh generator when neither it nor ``seed`` is given).
         cancel : threading.Event, optional
             Set it to stop planning; the result's reason says so.
         deadline : float, optional
@@ -141,11 +148,24 @@ class GraspPlanner:
             cached), then ``search`` and ``realization`` in each round; ``rounds`` is the
             number of rounds completed, ``best_quality`` the Q of the best grasp realised so
             far (NaN before the first). It runs in the planning thread and must be quick.
+        seed : int, optional
+            A non-negative seed instead of ``rng``: the generator is drawn from it and the
+            cloud's digest, so one seed on one cloud gives one plan.
 
         Returns
         -------
         PlanResult
+
+        Raises
+        ------
+        ValueError
+            When both ``rng`` and ``seed`` are given, or ``seed`` is negative.
         """
+        digest = cloud_digest(cloud)
+        if seed is not None:
+            if rng is not None:
+                raise ValueError('give plan() an rng or a seed, not both')
+            rng = seeded_generator(seed, digest)
         rng = np.random.default_rng() if rng is None else rng
         config = self.config
         self.load_manifold()  # before the clock: a first build is offline work, not planning
@@ -153,7 +173,7 @@ class GraspPlanner:
         budget_end = time.monotonic() + config.time_budget
         result = PlanResult(False, '', frame_id=cloud.frame_id)
         try:
-            prepared, fresh = self.prepare(cloud, progress)
+            prepared, fresh = self._prepare(cloud, digest, progress)
         except ValueError as error:
             result.reason = f'cannot use the cloud: {error}'
             result.times['total'] = time.perf_counter() - started
@@ -297,6 +317,15 @@ class GraspPlanner:
             if len(found) >= config.grasp_count:
                 break
         return found
+
+
+def seeded_generator(seed: int, digest: str) -> np.random.Generator:
+    """The random generator of seed ``seed`` (non-negative) on the cloud of hex ``digest``
+    (:func:`~fingertip_grasp_ros.core.planner_preparation.cloud_digest`)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f'seed must be a non-negative integer, got {seed!r}')
+    return np.random.default_rng([int(seed)] + [int(digest[i:i + 8], 16)
+                                                for i in range(0, len(digest), 8)])
 
 
 def _failure_reason(result: PlanResult, seconds: float) -> str:

@@ -1,11 +1,17 @@
 """The once-per-cloud work of a plan: scene, normals, completion, fingertip space, hierarchy and
-collision surface (:func:`prepare_cloud`), and the digest the planner caches it under."""
+collision surface (:func:`prepare_cloud`), and the key the planner caches it under.
+
+The work reads nothing but the cloud and its :class:`PreparationSettings` (the stage configs
+it needs), and the key is made of exactly these (:func:`preparation_key`): a change of any
+setting the work depends on makes a new key, with no list of fields to keep.
+"""
 from __future__ import annotations
 
 import hashlib
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -19,7 +25,7 @@ from fingertip_grasp_ros.core.perception.completion import Completion, Completio
 from fingertip_grasp_ros.core.perception.one_view import complete_view
 from fingertip_grasp_ros.core.perception.scene import Scene, SceneConfig
 from fingertip_grasp_ros.core.perception.support import prepare_supported_scene
-from fingertip_grasp_ros.core.planner_config import PlannerConfig
+from fingertip_grasp_ros.core.planner_config import PreparationConfig
 from fingertip_grasp_ros.core.space.fingertip_space import (
     FingertipSpaceConfig, build_fingertip_space)
 from fingertip_grasp_ros.core.space.hierarchy import HierarchyConfig, build_hierarchy
@@ -36,8 +42,8 @@ class PreparedCloud:
 
     Attributes
     ----------
-    digest : str
-        :func:`cloud_digest` of the cloud and settings it was made from.
+    key : str
+        :func:`preparation_key` of the cloud and settings it was made from.
     scene : Scene
     cloud : PointCloud or None
         The target, thinned to :data:`WORKING_VOXEL`, with normals, completed (None when the
@@ -56,7 +62,7 @@ class PreparedCloud:
         What the depth clean-up measured and did.
     """
 
-    digest: str
+    key: str
     scene: Scene
     cloud: PointCloud | None
     hierarchy: object
@@ -68,21 +74,43 @@ class PreparedCloud:
     depth: CleanedDepth | None = None
 
 
-def cloud_digest(cloud: PointCloud, config: PlannerConfig) -> str:
-    """Identifies a cloud and the settings its cached work depends on."""
-    digest = hashlib.sha1(np.ascontiguousarray(cloud.points).tobytes())
-    if cloud.has_normals:
-        digest.update(np.ascontiguousarray(cloud.normals).tobytes())
-    for vector in (cloud.viewpoint, cloud.up):
-        digest.update(b'-' if vector is None else vector.tobytes())
-    digest.update(repr((cloud.frame_id, config.fingertip_radius, config.levels,
-                        config.top_cells, config.alpha, config.max_normal_deviation_deg,
-                        config.max_planarity, config.obstacle_voxel,
-                        config.surface_spacing, config.surface_decimation,
-                        config.stage(SceneConfig), config.stage(DepthCleanupConfig))).encode())
-    if cloud.pixels is not None:  # the depth clean-up reads the image
-        digest.update(np.ascontiguousarray(cloud.pixels).tobytes())
+class PreparationSettings(NamedTuple):
+    """Every setting the once-per-cloud work reads (and so its cache key)."""
+
+    preparation: PreparationConfig
+    depth: DepthCleanupConfig
+    scene: SceneConfig
+    completion: CompletionConfig
+    fingertip_space: FingertipSpaceConfig
+    hierarchy: HierarchyConfig
+
+    @classmethod
+    def of(cls, config) -> PreparationSettings:
+        """The settings of a :class:`~fingertip_grasp_ros.core.planner_config.PlannerConfig`."""
+        return cls(config.stage(PreparationConfig), config.stage(DepthCleanupConfig),
+                   config.stage(SceneConfig),
+                   config.stage(CompletionConfig), config.stage(FingertipSpaceConfig),
+                   config.stage(HierarchyConfig))
+
+
+def cloud_digest(cloud: PointCloud) -> str:
+    """A hex digest of everything ``cloud`` holds: points, normals, viewpoint, up, view axis,
+    pixels, observed mask and frame."""
+    digest = hashlib.sha1()
+    for item in fields(PointCloud):
+        value = getattr(cloud, item.name)
+        if isinstance(value, np.ndarray):
+            digest.update(f'{item.name}{value.dtype}{value.shape}'.encode())
+            digest.update(np.ascontiguousarray(value).tobytes())
+        else:
+            digest.update(f'{item.name}={value!r}'.encode())
     return digest.hexdigest()
+
+
+def preparation_key(digest: str, settings: PreparationSettings) -> str:
+    """The cache key of the work on the cloud of :func:`cloud_digest` ``digest`` with
+    ``settings``."""
+    return digest + hashlib.sha1(repr(settings).encode()).hexdigest()
 
 
 @contextmanager
@@ -98,7 +126,7 @@ def timed(times: dict, stage: str, announce=None):
         times[stage] = times.get(stage, 0.0) + time.perf_counter() - start
 
 
-def prepare_cloud(cloud: PointCloud, config: PlannerConfig, digest: str,
+def prepare_cloud(cloud: PointCloud, settings: PreparationSettings, key: str,
                   announce=None) -> PreparedCloud:
     """Scene, normals, completion, fingertip space, hierarchy and collision surface of
     ``cloud``; ``announce(stage)``, when given, is called as each stage starts.
@@ -108,14 +136,15 @@ def prepare_cloud(cloud: PointCloud, config: PlannerConfig, digest: str,
     ValueError
         When the object is too large for the hand, or no surface can be made of it.
     """
+    config = settings.preparation
     times = {}
     with timed(times, 'depth', announce):
-        depth = clean_depth(cloud, config.stage(DepthCleanupConfig))
+        depth = clean_depth(cloud, settings.depth)
         cloud = depth.cloud
     with timed(times, 'scene', announce):
-        scene = prepare_supported_scene(cloud, config.stage(SceneConfig))
+        scene = prepare_supported_scene(cloud, settings.scene)
     if scene.target is None:
-        return PreparedCloud(digest, scene, None, None, None, np.zeros((0, 3)), None, times,
+        return PreparedCloud(key, scene, None, None, None, np.zeros((0, 3)), None, times,
                              depth=depth)
     extent = float(np.max(scene.target.extent))
     if extent > MAX_OBJECT_EXTENT:
@@ -127,11 +156,11 @@ def prepare_cloud(cloud: PointCloud, config: PlannerConfig, digest: str,
         if not working.has_normals:
             working = estimate_normals(working, radius=config.fingertip_radius / 2)
     with timed(times, 'completion', announce):
-        completion = complete_view(cloud, working, scene, config.stage(CompletionConfig))
+        completion = complete_view(cloud, working, scene, settings.completion)
         working = completion.cloud
     with timed(times, 'fingertip_space', announce):
         space = build_fingertip_space(working, config.fingertip_radius,
-                                      config.stage(FingertipSpaceConfig))
+                                      settings.fingertip_space)
         if scene.plane is not None:
             # A pad lower than its distal link's half width (plus the margin) above the table
             # puts the link in the table, whichever way the finger turns.
@@ -139,14 +168,14 @@ def prepare_cloud(cloud: PointCloud, config: PlannerConfig, digest: str,
             space = replace(space, positions=space.positions[high],
                             normals=space.normals[high], observed=space.observed[high])
     with timed(times, 'hierarchy', announce):
-        hierarchy = build_hierarchy(space, config.stage(HierarchyConfig)) if len(space) else None
+        hierarchy = build_hierarchy(space, settings.hierarchy) if len(space) else None
     with timed(times, 'surface', announce):
         # The hand avoids the objects next to the target too: one collision surface of both.
         collision = _with_obstacles(working, scene, config.fingertip_radius)
         surface = (reconstruct_surface(collision, config.surface_spacing,
                                        config.surface_decimation) if len(space) >= 3 else None)
     obstacles = voxel_downsample(collision, config.obstacle_voxel).points
-    return PreparedCloud(digest, scene, working, hierarchy, surface, obstacles,
+    return PreparedCloud(key, scene, working, hierarchy, surface, obstacles,
                          SurfaceNormals(working.points, working.normals), times, completion,
                          depth)
 

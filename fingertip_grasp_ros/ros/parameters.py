@@ -1,10 +1,12 @@
 """ROS parameters derived from :class:`~fingertip_grasp_ros.core.planner_config.PlannerConfig`.
 
-One declaration per config field, with the field's default, unit and range in its
-descriptor, plus the node's own parameters (:data:`NODE_PARAMETERS`). Validation goes through
-the same dataclass (:func:`validated_config`), so the node and the core can never disagree on
-what is valid; rclpy's own range check is a first line, ours also rejects NaN/Inf and open
-bounds.
+One declaration per config field, with the field's default, unit, range and description (all
+from its :func:`~fingertip_grasp_ros.core.tunables.tunable`) in its descriptor, plus the node's
+own parameters (:data:`NODE_PARAMETERS`). Validation goes through the same dataclass
+(:func:`validated_config`), so the node and the core can never disagree on what is valid;
+rclpy's own range check is a first line, ours also rejects NaN/Inf and open bounds. The
+parameter table of ``msg_docs/planner_node.md`` and ``config/planner.yaml`` are generated here
+(``scripts/generate_interface_files.py``).
 """
 from __future__ import annotations
 
@@ -16,81 +18,8 @@ from rcl_interfaces.msg import (
     FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType)
 from rclpy.parameter import Parameter
 
-from fingertip_grasp_ros.core.planner_config import PlannerConfig
+from fingertip_grasp_ros.core.planner_config import READ_ONLY, PlannerConfig
 from fingertip_grasp_ros.core.tunables import Range
-
-#: Config fields that cannot change at run time (the reachability manifold is built once).
-READ_ONLY = frozenset({'reachability_samples', 'tip_angle_deg', 'tip_reach'})
-
-_DESCRIPTIONS = {
-    'fingertip_radius': 'fingertip pad radius r (Barrett r1 = 0.0115, r2 = 0.026)',
-    'friction': 'Coulomb friction coefficient mu',
-    'cone_edges': 'edges of each linearised friction cone for the reported Q',
-    'search_cone_edges': 'cone edges while searching (4 is a conservative, faster bound)',
-    'max_iterations': 'Algorithm 1 refinement steps per level (paper: 100)',
-    'temperature': 'T of the acceptance probability, Eq. 6',
-    'reachability_weight': '-beta of Psi = Q + beta R (paper: 0.4)',
-    'clearance_weight': 'gamma: Psi penalty per metre of palm intrusion (0: the paper\'s Psi)',
-    'clearance_candidates': 'nearest reachability samples considered per hypothesis',
-    'normal_weight': 'metres of pad error that weigh like one unit of normal error',
-    'max_extension_candidates': 'children combinations tried per extension step',
-    'levels': 'hierarchy levels below the root (paper: 4)',
-    'top_cells': 'cells at the coarsest searched level (paper: 20)',
-    'alpha': 'weight of normals against positions in the clustering, in object sizes',
-    'max_normal_deviation_deg': 'fingertip unit filter: mean normal deviation limit',
-    'max_planarity': 'fingertip unit filter: RMS distance from the plane, in r',
-    'descent_iterations': 'realisation descent evaluations per variable',
-    'preshape_opening': 'flexion each finger opens by before closing',
-    'close_step': 'joint increment when closing',
-    'max_residual': 'largest reachability residual accepted',
-    'squeeze': 'how far inside the surface the descent aims the pads',
-    'squeeze_share': 'the squeeze at most this share of the thickness behind the contact',
-    'thickness_width': 'radius of the line along which that thickness is measured',
-    'closing_reserve': 'flexion kept free below the joint limit in the descent',
-    'candidate_samples': 'reachability samples tried when aligning the hand',
-    'min_quality': 'Q the realised contacts must exceed',
-    'body_clearance': 'distance palm, knuckles and proximal links must keep from the object',
-    'attempts': 'hand starts taken through descent, closing and checks per hypothesis',
-    'edge_margin': 'check (e): nearest a distal link or a contact may come to an edge (0: off)',
-    'edge_angle_deg': 'check (e): normal angle from the contact\'s that makes an edge',
-    'spread_window': 'how far the descent may move the spread from its start sample\'s',
-    'back_off': 'how far the palm may withdraw along its approach to clear the object',
-    'back_off_step': 'step of the palm\'s withdrawal when it touches the object (back_off)',
-    'perturbation_radius': 'how far realised contacts may move and the grasp stay force closure',
-    'perturbation_samples': 'perturbed contact sets checked (0: no check)',
-    'corrections': 'closings re-aimed by the realised contact error after a failed one',
-    'reachability_samples': 'samples of the reachability manifold',
-    'tip_angle_deg': 'tip contacts: normal turned from the pad\'s towards the finger (0: off)',
-    'tip_reach': 'tip contacts: distance ahead of the pad centre along the finger',
-    'max_rounds': 'restarts of Algorithm 1 before giving up',
-    'time_budget': 'seconds of restarts before giving up',
-    'grasp_count': 'k best distinct grasps published on grasp/candidates',
-    'obstacle_voxel': 'spacing of the object points for the palm clearance',
-    'surface_spacing': 'spacing of the cloud points the collision surface is made of',
-    'surface_decimation': 'largest quadric error (area-weighted squared distance) an edge '
-                          'collapse of the collision surface may add (0: no simplification)',
-    'max_unbalanced': 'most object weights the closing torques may leave unbalanced',
-    'disturbance_friction': 'share of mu the friction cones get against the weight-sized loads',
-    'disturbance_torque_factor': 'times its stall torque a joint holds against a load',
-    'disturbance_load': 'the loads of the resistance check, in object weights',
-    'disturbance_tolerance': 'share of a load that may stay unresisted',
-    'object_mass': 'the object\'s mass for the load checks (0: its hull at 400 kg/m^3)',
-    'target': 'which object on the support plane to grasp: the one nearest the optical axis, '
-              'or the largest',
-    'workspace_min': 'lower corner (cloud frame) of the box objects are looked for in',
-    'workspace_max': 'upper corner (cloud frame) of the box objects are looked for in',
-    'depth_smoothing': 'an organised depth frame\'s ranges smoothed by a bilateral filter, '
-                       'or not (none)',
-    'residual_noise': 'depth noise the smoothing aims to leave; quieter frames are not smoothed',
-    'max_smoothing_px': 'widest the depth smoothing may be (pixels, one standard deviation)',
-    'flying_pixel_support': 'pixels of its 5 x 5 window a depth pixel needs on its own surface '
-                            '(fewer: a flying pixel, dropped; 0: off)',
-    'table_margin': 'every link of the hand stays this far above the support plane',
-    'plane_threshold': 'RANSAC inlier distance of the support plane (depth noise)',
-    'object_clearance': 'points lower than this above the support plane belong to it',
-    'cluster_distance': 'points closer than this belong to one object',
-    'obstacle_radius': 'other objects within this distance of the target are obstacles',
-}
 
 
 @dataclass(frozen=True)
@@ -192,18 +121,23 @@ def _descriptor(name: str, default, valid: Range | None, description: str,
     return descriptor
 
 
-def parameter_declarations(config: PlannerConfig = PlannerConfig()):
-    """``(name, default, ParameterDescriptor)`` for every planner field and node parameter."""
-    declarations = []
+def _entries():
+    """``(name, default, valid, description, read_only)`` of every planner field (from its
+    :func:`~fingertip_grasp_ros.core.tunables.tunable`) and node parameter."""
     for item in fields(PlannerConfig):
-        declarations.append((item.name, getattr(config, item.name), _descriptor(
-            item.name, item.default, item.metadata['range'],
-            _DESCRIPTIONS.get(item.name, item.name.replace('_', ' ')),
-            item.name in READ_ONLY)))
+        yield (item.name, item.default, item.metadata['range'], item.metadata['doc'],
+               item.name in READ_ONLY)
     for parameter in NODE_PARAMETERS:
-        declarations.append((parameter.name, parameter.default, _descriptor(
-            parameter.name, parameter.default, parameter.valid, parameter.description)))
-    return declarations
+        yield parameter.name, parameter.default, parameter.valid, parameter.description, False
+
+
+def parameter_declarations(config: PlannerConfig = PlannerConfig()):
+    """``(name, value, ParameterDescriptor)`` for every planner field (its value in ``config``)
+    and node parameter."""
+    values = {item.name: getattr(config, item.name) for item in fields(PlannerConfig)}
+    return [(name, values.get(name, default),
+             _descriptor(name, default, valid, description, read_only))
+            for name, default, valid, description, read_only in _entries()]
 
 
 def _coerce(default, value):
@@ -294,11 +228,11 @@ def parameter_table() -> str:
     """The Markdown table of every parameter (name, type, default, valid values, meaning)
     that ``msg_docs/planner_node.md`` holds."""
     rows = ['| name | type | default | valid | meaning |', '|---|---|---|---|---|']
-    for name, default, descriptor in parameter_declarations():
-        text, _, valid = descriptor.description.partition('; ')
-        read_only = ' (read-only)' if descriptor.read_only else ''
-        rows.append(f'| `{name}` | {_KINDS[descriptor.type]} | `{_shown(default)}` | '
-                    f'{valid or "true / false"} | {text}{read_only} |')
+    for name, default, valid, text, read_only in _entries():
+        kind = _KINDS[_descriptor(name, default, valid, text).type]
+        shown = valid.describe() if valid is not None else 'true / false'
+        rows.append(f'| `{name}` | {kind} | `{_shown(default)}` | {shown} | {text}'
+                    f'{" (read-only)" if read_only else ""} |')
     return '\n'.join(rows) + '\n'
 
 

@@ -23,7 +23,6 @@ import traceback
 from collections import deque
 from dataclasses import fields, replace
 
-import numpy as np
 import rclpy
 from rclpy.action import ActionServer, CancelResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
@@ -46,7 +45,6 @@ from fingertip_grasp_interfaces.srv import PlanGrasp
 
 from fingertip_grasp_ros.core.planner import GraspPlanner
 from fingertip_grasp_ros.core.planner_config import PlannerConfig
-from fingertip_grasp_ros.core.planner_preparation import cloud_digest
 from fingertip_grasp_ros.core.hand.reachability import load_or_build_manifold, manifold_cache_path
 from fingertip_grasp_ros.core.geometry.transform_buffer import (
     ExtrapolationPastError, RigidTransform, TransformError)
@@ -86,15 +84,6 @@ def _grasps_wanted(waiter: Waiter, default_count: int) -> int:
     """How many grasps a request asks for: its ``max_grasps`` (0: ``default_count``, the
     grasp_count parameter), at most :data:`_MOST_GRASPS`."""
     return min(waiter.max_grasps or default_count, _MOST_GRASPS)
-
-
-def _generator(seed: int, digest: str):
-    """The plan's random generator: from the seed and the cloud's digest, so one seed on one
-    cloud gives one grasp; fresh entropy for a negative seed."""
-    if seed < 0:
-        return np.random.default_rng()
-    return np.random.default_rng([seed] + [int(digest[i:i + 8], 16)
-                                           for i in range(0, len(digest), 8)])
 
 
 class PlannerNode(Node):
@@ -594,8 +583,9 @@ class PlannerNode(Node):
             cloud, _, note = cloud_to_plan(job.views, settings, lambda target, source, stamp: (
                 self._lookup(target, source, stamp, settings['transform_timeout'])))
             times['views'] = time.perf_counter() - start
-            rng = _generator(settings['seed'], cloud_digest(cloud, config))
-            result = planner.plan(cloud, rng=rng, cancel=job.cancel, deadline=deadline,
+            # one seed on one cloud gives one grasp; a negative seed: fresh entropy per plan
+            seed = settings['seed'] if settings['seed'] >= 0 else None
+            result = planner.plan(cloud, seed=seed, cancel=job.cancel, deadline=deadline,
                                   progress=self._progress(job))
         except Refusal as refusal:
             return Answer(refusal.code, refusal.message, header, times=times)

@@ -73,10 +73,18 @@ class DepthCleanupConfig:
         0 keeps every pixel. Range [0, 24].
     """
 
-    depth_smoothing: str = choice('bilateral', ('bilateral', 'none'))
-    residual_noise: float = tunable(0.0005, 0, 0.01, low_open=True, unit='m')
-    max_smoothing_px: float = tunable(4.0, 0.5, 10, unit='px')
-    flying_pixel_support: int = tunable(7, 0, 24)
+    depth_smoothing: str = choice(
+        'bilateral', ('bilateral', 'none'),
+        doc="an organised depth frame's ranges smoothed by a bilateral filter, or not (none)")
+    residual_noise: float = tunable(
+        0.0005, 0, 0.01, low_open=True, unit='m',
+        doc='depth noise the smoothing aims to leave; quieter frames are not smoothed')
+    max_smoothing_px: float = tunable(
+        4.0, 0.5, 10, unit='px',
+        doc='widest the depth smoothing may be (pixels, one standard deviation)')
+    flying_pixel_support: int = tunable(
+        7, 0, 24, doc='pixels of its 5 x 5 window a depth pixel needs on its own surface '
+                      '(fewer: a flying pixel, dropped; 0: off)')
 
     def __post_init__(self):
         validate_tunables(self)

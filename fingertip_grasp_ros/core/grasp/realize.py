@@ -142,33 +142,75 @@ class RealizationConfig:
         Range [0, 100] kg.
     """
 
-    normal_weight: float = tunable(0.02, 0, 1, unit='m')
-    descent_iterations: int = tunable(20, 1, 1000)
-    preshape_opening: float = tunable(0.25, 0, 2.44, unit='rad')
-    close_step: float = tunable(0.05, 0, 0.5, low_open=True, unit='rad')
-    max_residual: float = tunable(1.0, 0, 100, low_open=True)
-    squeeze: float = tunable(0.005, 0, 0.05, unit='m')
-    squeeze_share: float = tunable(0.25, 0, 1)
-    thickness_width: float = tunable(0.002, 0, 0.05, low_open=True, unit='m')
-    closing_reserve: float = tunable(0.3, 0, 1, unit='rad')
-    candidate_samples: int = tunable(16, 1, 1000)
-    min_quality: float = tunable(1e-3, 0, 1)
-    body_clearance: float = tunable(1e-3, 0, 0.05, unit='m')
-    attempts: int = tunable(2, 1, 100)
-    perturbation_radius: float = tunable(0.003, 0, 0.05, unit='m')
-    perturbation_samples: int = tunable(16, 0, 1000)
-    corrections: int = tunable(4, 0, 20)
-    edge_margin: float = tunable(0.002, 0, 0.05, unit='m')
-    edge_angle_deg: float = tunable(75.0, 0, 180, unit='deg')
-    spread_window: float = tunable(0.5, 0, 3.15, unit='rad')
-    back_off: float = tunable(0.02, 0, 0.1, unit='m')
-    back_off_step: float = tunable(0.002, 0, 0.1, low_open=True, unit='m')
-    max_unbalanced: float = tunable(100.0, 0, 1000)
-    disturbance_friction: float = tunable(1.0, 0, 1, low_open=True)
-    disturbance_torque_factor: float = tunable(2.0, 0, 100, low_open=True)
-    disturbance_load: float = tunable(1.0, 0, 100, low_open=True)
-    disturbance_tolerance: float = tunable(0.01, 0, 1)
-    object_mass: float = tunable(0.0, 0, 100, unit='kg')
+    normal_weight: float = tunable(0.02, 0, 1, unit='m',
+                                   doc='metres of pad error that weigh like one unit of normal '
+                                       'error')
+    descent_iterations: int = tunable(20, 1, 1000,
+                                      doc='realisation descent evaluations per variable')
+    preshape_opening: float = tunable(0.25, 0, 2.44, unit='rad',
+                                      doc='flexion each finger opens by before closing')
+    close_step: float = tunable(0.05, 0, 0.5, low_open=True, unit='rad',
+                                doc='joint increment when closing')
+    max_residual: float = tunable(1.0, 0, 100, low_open=True,
+                                  doc='largest reachability residual accepted')
+    squeeze: float = tunable(0.005, 0, 0.05, unit='m',
+                             doc='how far inside the surface the descent aims the pads')
+    squeeze_share: float = tunable(0.25, 0, 1,
+                                   doc='the squeeze at most this share of the thickness behind '
+                                       'the contact')
+    thickness_width: float = tunable(0.002, 0, 0.05, low_open=True, unit='m',
+                                     doc='radius of the line along which that thickness is '
+                                         'measured')
+    closing_reserve: float = tunable(0.3, 0, 1, unit='rad',
+                                     doc='flexion kept free below the joint limit in the descent')
+    candidate_samples: int = tunable(16, 1, 1000,
+                                     doc='reachability samples tried when aligning the hand')
+    min_quality: float = tunable(1e-3, 0, 1, doc='Q the realised contacts must exceed')
+    body_clearance: float = tunable(1e-3, 0, 0.05, unit='m',
+                                    doc='distance palm, knuckles and proximal links must keep '
+                                        'from the object')
+    attempts: int = tunable(2, 1, 100,
+                            doc='hand starts taken through descent, closing and checks per '
+                                'hypothesis')
+    perturbation_radius: float = tunable(0.003, 0, 0.05, unit='m',
+                                         doc='how far realised contacts may move and the grasp '
+                                             'stay force closure')
+    perturbation_samples: int = tunable(16, 0, 1000,
+                                        doc='perturbed contact sets checked (0: no check)')
+    corrections: int = tunable(4, 0, 20,
+                               doc='closings re-aimed by the realised contact error after a '
+                                   'failed one')
+    edge_margin: float = tunable(0.002, 0, 0.05, unit='m',
+                                 doc='check (e): nearest a distal link or a contact may come to '
+                                     'an edge (0: off)')
+    edge_angle_deg: float = tunable(75.0, 0, 180, unit='deg',
+                                    doc="check (e): normal angle from the contact's that makes "
+                                        'an edge')
+    spread_window: float = tunable(0.5, 0, 3.15, unit='rad',
+                                   doc='how far the descent may move the spread from its start '
+                                       "sample's")
+    back_off: float = tunable(0.02, 0, 0.1, unit='m',
+                              doc='how far the palm may withdraw along its approach to clear the'
+                                  ' object')
+    back_off_step: float = tunable(0.002, 0, 0.1, low_open=True, unit='m',
+                                   doc="step of the palm's withdrawal when it touches the object"
+                                       ' (back_off)')
+    max_unbalanced: float = tunable(100.0, 0, 1000,
+                                    doc='most object weights the closing torques may leave '
+                                        'unbalanced')
+    disturbance_friction: float = tunable(1.0, 0, 1, low_open=True,
+                                          doc='share of mu the friction cones get against the '
+                                              'weight-sized loads')
+    disturbance_torque_factor: float = tunable(2.0, 0, 100, low_open=True,
+                                               doc='times its stall torque a joint holds against'
+                                                   ' a load')
+    disturbance_load: float = tunable(1.0, 0, 100, low_open=True,
+                                      doc='the loads of the resistance check, in object weights')
+    disturbance_tolerance: float = tunable(0.01, 0, 1,
+                                           doc='share of a load that may stay unresisted')
+    object_mass: float = tunable(0.0, 0, 100, unit='kg',
+                                 doc="the object's mass for the load checks (0: its hull at 400 "
+                                     'kg/m^3)')
 
     def __post_init__(self):
         validate_tunables(self)

@@ -80,13 +80,19 @@ class ReachabilityConfig:
         link's front edge, 3 mm ahead of the pad centre on our URDF. Range [0, 0.05] m.
     """
 
-    samples: int = tunable(20000, 10, 10 ** 7)
-    seed: int = tunable(0, 0, 2 ** 32 - 1)
-    distance_scale: float = tunable(0.1, 0, 1, low_open=True, unit='m')
-    min_pad_distance: float = tunable(0.01, 0, 0.1, unit='m')
-    min_press_cosine: float = tunable(0.2, -1, 1)
-    tip_angle_deg: float = tunable(45.0, 0, 90, unit='deg')
-    tip_reach: float = tunable(0.003, 0, 0.05, unit='m')
+    samples: int = tunable(20000, 10, 10 ** 7,
+                           doc='samples of the reachability manifold',
+                           public_name='reachability_samples')
+    seed: int = tunable(0, 0, 2 ** 32 - 1, public=False)
+    distance_scale: float = tunable(0.1, 0, 1, low_open=True, unit='m', public=False)
+    min_pad_distance: float = tunable(0.01, 0, 0.1, unit='m', public=False)
+    min_press_cosine: float = tunable(0.2, -1, 1, public=False)
+    tip_angle_deg: float = tunable(45.0, 0, 90, unit='deg',
+                                   doc="tip contacts: normal turned from the pad's towards the "
+                                       'finger (0: off)')
+    tip_reach: float = tunable(0.003, 0, 0.05, unit='m',
+                               doc='tip contacts: distance ahead of the pad centre along the '
+                                   'finger')
 
     def __post_init__(self):
         validate_tunables(self)

@@ -75,14 +75,16 @@ class CompletionConfig:
         Spacing (m) of the bottom and the filled sides. Range (0.001, 0.02] m.
     """
 
-    completion: str = choice('mirror', ('mirror', 'none'))
-    angle_range_deg: float = tunable(30.0, 0, 90, unit='deg')
-    angle_step_deg: float = tunable(10.0, 0, 90, low_open=True, unit='deg')
-    offset_step: float = tunable(0.005, 0.001, 0.05, low_open=True, unit='m')
-    visibility_tolerance: float = tunable(0.006, 0, 0.05, low_open=True, unit='m')
-    score_slack: float = tunable(0.015, 0, 1)
-    hypotheses: int = tunable(3, 1, 10)
-    fill_spacing: float = tunable(0.003, 0.001, 0.02, low_open=True, unit='m')
+    completion: str = choice('mirror', ('mirror', 'none'),
+                             doc="'mirror': one view on a support plane is completed by "
+                                 "symmetry, 'none': plan on what was seen")
+    angle_range_deg: float = tunable(30.0, 0, 90, unit='deg', public=False)
+    angle_step_deg: float = tunable(10.0, 0, 90, low_open=True, unit='deg', public=False)
+    offset_step: float = tunable(0.005, 0.001, 0.05, low_open=True, unit='m', public=False)
+    visibility_tolerance: float = tunable(0.006, 0, 0.05, low_open=True, unit='m', public=False)
+    score_slack: float = tunable(0.015, 0, 1, public=False)
+    hypotheses: int = tunable(3, 1, 10, public=False)
+    fill_spacing: float = tunable(0.003, 0.001, 0.02, low_open=True, unit='m', public=False)
 
     def __post_init__(self):
         validate_tunables(self)

@@ -94,23 +94,36 @@ class SceneConfig:
         for the hand. Range [0, 2] m.
     """
 
-    plane_voxel: float = tunable(0.005, 0.001, 0.05, low_open=True, unit='m')
-    plane_threshold: float = tunable(0.005, 0, 0.05, low_open=True, unit='m')
-    plane_iterations: int = tunable(400, 10, 100000)
-    min_plane_share: float = tunable(0.15, 0, 1)
-    min_plane_points: int = tunable(300, 3, 10 ** 7)
-    min_surround: float = tunable(0.3, 0, 1)
-    max_behind_share: float = tunable(0.25, 0, 100)
-    min_bare_plane_extent: float = tunable(0.3, 0, 10, unit='m')
-    object_clearance: float = tunable(0.005, 0, 0.05, unit='m')
-    cluster_distance: float = tunable(0.015, 0.002, 0.2, low_open=True, unit='m')
-    min_object_points: int = tunable(20, 1, 10 ** 6)
-    fragment_share: float = tunable(0.25, 0, 1)
-    fragment_distance: float = tunable(0.04, 0, 0.2, unit='m')
-    target: str = choice('nearest', ('nearest', 'largest'))
-    workspace_min: tuple = bounds((-np.inf, -np.inf, -np.inf), unit='m')
-    workspace_max: tuple = bounds((np.inf, np.inf, np.inf), unit='m')
-    obstacle_radius: float = tunable(0.3, 0, 2, unit='m')
+    plane_voxel: float = tunable(0.005, 0.001, 0.05, low_open=True, unit='m', public=False)
+    plane_threshold: float = tunable(0.005, 0, 0.05, low_open=True, unit='m',
+                                     doc='RANSAC inlier distance of the support plane (depth '
+                                         'noise)')
+    plane_iterations: int = tunable(400, 10, 100000, public=False)
+    min_plane_share: float = tunable(0.15, 0, 1, public=False)
+    min_plane_points: int = tunable(300, 3, 10 ** 7, public=False)
+    min_surround: float = tunable(0.3, 0, 1, public=False)
+    max_behind_share: float = tunable(0.25, 0, 100, public=False)
+    min_bare_plane_extent: float = tunable(0.3, 0, 10, unit='m', public=False)
+    object_clearance: float = tunable(0.005, 0, 0.05, unit='m',
+                                      doc='points lower than this above the support plane belong'
+                                          ' to it')
+    cluster_distance: float = tunable(0.015, 0.002, 0.2, low_open=True, unit='m',
+                                      doc='points closer than this belong to one object')
+    min_object_points: int = tunable(20, 1, 10 ** 6, public=False)
+    fragment_share: float = tunable(0.25, 0, 1, public=False)
+    fragment_distance: float = tunable(0.04, 0, 0.2, unit='m', public=False)
+    target: str = choice('nearest', ('nearest', 'largest'),
+                         doc='which object on the support plane to grasp: the one nearest the '
+                             'optical axis, or the largest')
+    workspace_min: tuple = bounds((-np.inf, -np.inf, -np.inf), unit='m',
+                                  doc='lower corner (cloud frame) of the box objects are looked '
+                                      'for in')
+    workspace_max: tuple = bounds((np.inf, np.inf, np.inf), unit='m',
+                                  doc='upper corner (cloud frame) of the box objects are looked '
+                                      'for in')
+    obstacle_radius: float = tunable(0.3, 0, 2, unit='m',
+                                     doc='other objects within this distance of the target are '
+                                         'obstacles')
 
     def __post_init__(self):
         validate_tunables(self)

@@ -83,12 +83,15 @@ class FingertipSpaceConfig:
     """
 
     max_normal_deviation_deg: float = tunable(25.0, 0, 90, low_open=True, high_open=True,
-                                              unit='deg')
-    max_planarity: float = tunable(0.10, 0, 1, low_open=True, high_open=True, unit='r')
-    support_sectors: int = tunable(12, 4, 64)
-    support_slack: float = tunable(1.0, 0, 4, unit='point spacings')
-    back_face_angle_deg: float = tunable(120.0, 90, 180, unit='deg')
-    working_spacing: float = tunable(1.0 / 6.0, 0, 0.5, low_open=True, unit='r')
+                                              unit='deg',
+                                              doc='fingertip unit filter: mean normal deviation '
+                                                  'limit')
+    max_planarity: float = tunable(0.10, 0, 1, low_open=True, high_open=True, unit='r',
+                                   doc='fingertip unit filter: RMS distance from the plane, in r')
+    support_sectors: int = tunable(12, 4, 64, public=False)
+    support_slack: float = tunable(1.0, 0, 4, unit='point spacings', public=False)
+    back_face_angle_deg: float = tunable(120.0, 90, 180, unit='deg', public=False)
+    working_spacing: float = tunable(1.0 / 6.0, 0, 0.5, low_open=True, unit='r', public=False)
 
     def __post_init__(self):
         validate_tunables(self)

@@ -46,9 +46,11 @@ class HierarchyConfig:
         1). Range [0, 10].
     """
 
-    levels: int = tunable(4, 1, 8)
-    top_cells: int = tunable(20, 2, 1000)
-    alpha: float = tunable(1.0, 0, 10, unit='object sizes')
+    levels: int = tunable(4, 1, 8, doc='hierarchy levels below the root (paper: 4)')
+    top_cells: int = tunable(20, 2, 1000, doc='cells at the coarsest searched level (paper: 20)')
+    alpha: float = tunable(1.0, 0, 10, unit='object sizes',
+                           doc='weight of normals against positions in the clustering, in object'
+                               ' sizes')
 
     def __post_init__(self):
         validate_tunables(self)

@@ -68,16 +68,28 @@ class SearchConfig:
         sample's pads to contacts. Range [0, 1] m.
     """
 
-    max_iterations: int = tunable(100, 1, 100000)
-    temperature: float = tunable(0.01, 0, 10, low_open=True)
-    reachability_weight: float = tunable(0.4, 0, 100)
-    friction: float = tunable(0.5, 0, 5)
-    cone_edges: int = tunable(8, 3, 64)
-    max_extension_candidates: int = tunable(512, 1, 100000)
-    search_cone_edges: int = tunable(4, 3, 64)
-    clearance_weight: float = tunable(100.0, 0, 10000, unit='1/m')
-    clearance_candidates: int = tunable(4, 1, 1000)
-    normal_weight: float = tunable(0.02, 0, 1, unit='m')
+    max_iterations: int = tunable(100, 1, 100000,
+                                  doc='Algorithm 1 refinement steps per level (paper: 100)')
+    temperature: float = tunable(0.01, 0, 10, low_open=True,
+                                 doc='T of the acceptance probability, Eq. 6')
+    reachability_weight: float = tunable(0.4, 0, 100, doc='-beta of Psi = Q + beta R (paper: 0.4)')
+    friction: float = tunable(0.5, 0, 5, doc='Coulomb friction coefficient mu')
+    cone_edges: int = tunable(8, 3, 64,
+                              doc='edges of each linearised friction cone for the reported Q')
+    max_extension_candidates: int = tunable(512, 1, 100000,
+                                            doc='children combinations tried per extension step')
+    search_cone_edges: int = tunable(4, 3, 64,
+                                     doc='cone edges while searching (4 is a conservative, '
+                                         'faster bound)')
+    clearance_weight: float = tunable(100.0, 0, 10000, unit='1/m',
+                                      doc='gamma: Psi penalty per metre of palm intrusion (0: '
+                                          "the paper's Psi)")
+    clearance_candidates: int = tunable(4, 1, 1000,
+                                        doc='nearest reachability samples considered per '
+                                            'hypothesis')
+    normal_weight: float = tunable(0.02, 0, 1, unit='m',
+                                   doc='metres of pad error that weigh like one unit of normal '
+                                       'error')
 
     def __post_init__(self):
         validate_tunables(self)
