@@ -3,7 +3,8 @@ import dataclasses
 
 import numpy as np
 
-from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+from fingertip_grasp_ros.core.planner import GraspPlanner
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.tabletop import TabletopScene
 
