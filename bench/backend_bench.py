@@ -52,7 +52,7 @@ def main():
     timings, folders = {}, {}
 
     def timed(label, backend):
-        folders[label] = os.path.join(out, label.split()[0] + str(len(folders)))
+        folders[label] = os.path.join(out, f'run{len(folders)}')
         started = time.perf_counter()
         build_dataset(objects, folders[label], settings, backend=backend)
         timings[label] = time.perf_counter() - started
