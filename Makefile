@@ -5,11 +5,12 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
+SHARE  := $(VENV)/.share-installed
 OUT    ?= out
 
 .PHONY: demo test bench soak venv clean
 
-venv: $(STAMP)
+venv: $(STAMP) $(SHARE)
 
 # The typed interfaces (interfaces/*: .msg, .srv, .action) are generated with rosidl and
 # installed into the venv by scripts/build_interfaces.py; any change to them re-runs it.
@@ -28,12 +29,19 @@ $(STAMP): requirements.txt requirements-dev.txt requirements-interfaces.txt \
 	$(PY) scripts/build_interfaces.py
 	@touch $(STAMP)
 
-demo: $(STAMP)
+# An editable install installs no data files: put setup.py's data_files (config/, urdf/,
+# msg_docs/, package.xml, the ament index marker) under .venv/share/ as a ROS install has them.
+SHARE_FILES := $(wildcard config/* urdf/*.urdf msg_docs/*.md resource/*) package.xml setup.py
+$(SHARE): $(STAMP) $(SHARE_FILES) scripts/install_share.py
+	$(PY) scripts/install_share.py
+	@touch $(SHARE)
+
+demo: $(STAMP) $(SHARE)
 	$(VENV)/bin/fingertip-grasp demo --out $(OUT)
 
 # Static errors first (undefined names, unused imports); then the suite, twice: as usual, and
 # under python -O (no validation may rely on assert).
-test: $(STAMP)
+test: $(STAMP) $(SHARE)
 	$(VENV)/bin/ruff check --quiet --select F,E9 fingertip_grasp_ros test bench scripts
 	$(PY) -m pytest
 	$(PY) -O -m pytest -q

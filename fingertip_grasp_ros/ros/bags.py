@@ -16,10 +16,11 @@ import logging
 import os
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
-from rclpy.serialization import deserialize_message, serialize_message
-from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rclpy.serialization import deserialize_message
+from rosbags.rosbag2 import Reader
 from rosbags.typesys import Stores, get_typestore
 from builtin_interfaces.msg import Time
 from sensor_msgs.msg import PointCloud2
@@ -30,7 +31,6 @@ _log = logging.getLogger(__name__)
 CLOUD_TYPE = 'sensor_msgs/msg/PointCloud2'
 DEFAULT_TOPIC = '/camera/depth/points'
 DEFAULT_FRAME = 'camera_depth_optical'
-STORAGES = {'sqlite3': StoragePlugin.SQLITE3, 'mcap': StoragePlugin.MCAP}
 
 
 class BagError(ValueError):
@@ -44,71 +44,6 @@ def _typestore():
 def stamp_message(nanoseconds: int) -> Time:
     """A ``builtin_interfaces/Time`` of nanoseconds since the epoch."""
     return Time(**stamp_parts(nanoseconds)._asdict())
-
-
-def _camera_tf(typestore, stamp_ns: int, parent: str, child: str, position, rotation) -> bytes:
-    """A serialised tf2_msgs/TFMessage with one transform, built with rosbags' Jazzy types
-    (so writing a bag needs no tf2_msgs Python package)."""
-    from scipy.spatial.transform import Rotation
-    types = typestore.types
-    quat = Rotation.from_matrix(rotation).as_quat()
-    stamp = types['builtin_interfaces/msg/Time'](*stamp_parts(stamp_ns))
-    transform = types['geometry_msgs/msg/TransformStamped'](
-        header=types['std_msgs/msg/Header'](stamp=stamp, frame_id=parent),
-        child_frame_id=child,
-        transform=types['geometry_msgs/msg/Transform'](
-            translation=types['geometry_msgs/msg/Vector3'](*(float(v) for v in position)),
-            rotation=types['geometry_msgs/msg/Quaternion'](*(float(v) for v in quat))))
-    message = types['tf2_msgs/msg/TFMessage'](transforms=[transform])
-    return bytes(typestore.serialize_cdr(message, 'tf2_msgs/msg/TFMessage'))
-
-
-class BagWriter:
-    """A new rosbag2 folder to write rclpy messages into (a context manager).
-
-    Parameters
-    ----------
-    path : str
-        The bag folder; it must not exist.
-    topics : dict of str to str
-        Topic name -> message type (``'sensor_msgs/msg/PointCloud2'``).
-    storage : str
-        'sqlite3' or 'mcap'.
-    """
-
-    def __init__(self, path: str, topics: dict, storage: str = 'sqlite3'):
-        if storage not in STORAGES:
-            raise ValueError(f'storage must be one of {sorted(STORAGES)}, got {storage!r}')
-        if os.path.exists(path):
-            raise ValueError(f'{path} exists: rosbag2 writes a new folder')
-        self.path = path
-        self._typestore = _typestore()
-        self._writer = Writer(path, version=9, storage_plugin=STORAGES[storage])
-        self._writer.open()
-        self._connections = {topic: self._writer.add_connection(topic, kind,
-                                                                 typestore=self._typestore)
-                             for topic, kind in topics.items()}
-
-    def write(self, topic: str, timestamp_ns: int, message) -> None:
-        """Write an rclpy message received at ``timestamp_ns``."""
-        self._writer.write(self._connections[topic], int(timestamp_ns),
-                           serialize_message(message))
-
-    def write_transform(self, topic: str, timestamp_ns: int, parent: str, child: str,
-                        position, rotation) -> None:
-        """Write a ``tf2_msgs/msg/TFMessage`` with one transform: ``child``'s pose in
-        ``parent``, ``position`` (3,) and rotation matrix (3, 3), stamped ``timestamp_ns``."""
-        self._writer.write(self._connections[topic], int(timestamp_ns), _camera_tf(
-            self._typestore, int(timestamp_ns), parent, child, position, rotation))
-
-    def close(self) -> None:
-        self._writer.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
 
 
 # -- reading ---------------------------------------------------------------------------------
@@ -149,6 +84,13 @@ def open_bag(path: str) -> Reader:
     except Exception as error:  # rosbags raises its own errors and sqlite/mcap ones
         raise BagError(f'{path}: cannot open the bag: {error}') from None
     return reader
+
+
+def bag_storage(reader: Reader) -> str:
+    """The storage of an opened bag: 'mcap' or 'sqlite3'."""
+    files = getattr(reader.storage, 'storages', [reader.storage])  # a folder's, or one file
+    suffixes = {Path(item.path).suffix for item in files}
+    return 'mcap' if '.mcap' in suffixes else 'sqlite3'
 
 
 def read_transforms(reader: Reader, topic: str = '/tf'):
@@ -209,11 +151,13 @@ def publish_bag(path: str, *, topic: str | None = None, rate: float = 1.0, loop:
     time of each message, at 25 Hz and before each cloud), as ``ros2 bag play --clock`` does,
     for nodes run with ``use_sim_time``.
 
-    Messages that do not deserialise are reported and skipped; ``stop`` (a threading.Event)
-    ends playback early.
+    ``output_topic`` (default: the recorded topic) is where the clouds go. Messages that do
+    not deserialise are reported and skipped; ``stop`` (a threading.Event) ends playback early,
+    as does Ctrl-C (a KeyboardInterrupt out of this function, the node and context closed).
     """
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+    from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
     if not (rate > 0 and np.isfinite(rate)):
         raise ValueError(f'--rate must be a positive number, got {rate}')
@@ -230,8 +174,11 @@ def publish_bag(path: str, *, topic: str | None = None, rate: float = 1.0, loop:
     if not good:
         raise BagError(f'{path}: no readable cloud on {topic}')
     context = rclpy.Context()
-    rclpy.init(context=context)
+    # No rclpy signal handler: Ctrl-C is Python's KeyboardInterrupt, raised in this loop, and
+    # never a context shut down under a publish call.
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     published = 0
+    node = None
     try:
         node = rclpy.create_node('bag_player', context=context)
         publisher = node.create_publisher(PointCloud2, output_topic or topic,
@@ -240,6 +187,8 @@ def publish_bag(path: str, *, topic: str | None = None, rate: float = 1.0, loop:
         clock_publisher = node.create_publisher(
             Clock, '/clock', QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         ) if clock else None
+        report(f'playing the {len(good)} clouds recorded on {topic} on '
+               f'{publisher.topic_name}')
         deadline = time.monotonic() + 5.0  # give subscribers a moment to match
         while publisher.get_subscription_count() == 0 and time.monotonic() < deadline:
             time.sleep(0.05)
@@ -270,7 +219,8 @@ def publish_bag(path: str, *, topic: str | None = None, rate: float = 1.0, loop:
                        f'{stamp_text(stamp)}) on {publisher.topic_name}')
             if not loop or (stop is not None and stop.is_set()):
                 break
-        node.destroy_node()
     finally:
+        if node is not None:
+            node.destroy_node()
         rclpy.try_shutdown(context=context)
     return published

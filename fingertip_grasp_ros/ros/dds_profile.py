@@ -12,29 +12,25 @@ than Fast DDS.
 from __future__ import annotations
 
 import os
-from pathlib import Path
+import shlex
 
-PACKAGE = 'fingertip_grasp_ros'
-PROFILE_NAME = 'fastdds_large_clouds.xml'
+from fingertip_grasp_ros.ros.shipped_files import CONFIG_FILES, config_path
+
+PROFILE_NAME = CONFIG_FILES['fastdds']
 PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
 
 
 def profile_path() -> str | None:
-    """The installed profile: the package's share folder (ament index, then this Python's
-    prefix), else the source checkout's ``config/``; None when none exists."""
-    candidates = []
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        candidates.append(Path(get_package_share_directory(PACKAGE)) / 'config')
-    except Exception:  # noqa: BLE001 - no ament index (a venv) or the package not in it
-        pass
-    import sys
-    candidates.append(Path(sys.prefix) / 'share' / PACKAGE / 'config')
-    candidates.append(Path(__file__).resolve().parents[2] / 'config')
-    for folder in candidates:
-        if (folder / PROFILE_NAME).is_file():
-            return str(folder / PROFILE_NAME)
-    return None
+    """The installed profile (:func:`~fingertip_grasp_ros.ros.shipped_files.config_path`: the
+    package's share folder by the ament index, then this Python's prefix, else the source
+    checkout's ``config/``); None when none exists."""
+    return config_path(PROFILE_NAME)
+
+
+def export_lines(path: str) -> list[str]:
+    """The shell lines that point Fast DDS 2 and 3 at the profile ``path``, for the process
+    that publishes the clouds (a camera driver)."""
+    return [f'export {name}={shlex.quote(path)}' for name in PROFILE_VARIABLES]
 
 
 def use_large_cloud_profile(environ=None) -> str | None:

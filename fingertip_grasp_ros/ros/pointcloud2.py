@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
+from fingertip_grasp_ros.core.geometry.finite_points import finite_points
 
 #: PointField datatype codes (sensor_msgs/msg/PointField) and their numpy types.
 DATATYPES = {1: 'i1', 2: 'u1', 3: 'i2', 4: 'u2', 5: 'i4', 6: 'u4', 7: 'f4', 8: 'f8'}
@@ -51,6 +52,11 @@ class CloudArrays:
     normals: np.ndarray | None
     total: int
     index: np.ndarray | None = None
+
+    @property
+    def dropped(self) -> int:
+        """Points of the message left out for a NaN/Inf value (or a bad normal)."""
+        return self.total - len(self.points)
 
 
 def _field_dtype(fields, point_step: int, big_endian: bool) -> np.dtype:
@@ -92,8 +98,11 @@ def from_pointcloud2(message, max_points: int = 5_000_000) -> CloudArrays:
     Raises
     ------
     CloudFormatError
-        For each structural defect (see the module docstring) and for a cloud with no finite
-        point.
+        For each structural defect (see the module docstring), and for a cloud with fewer
+        finite points than
+        :data:`~fingertip_grasp_ros.core.geometry.finite_points.MIN_CLOUD_POINTS`
+        (:func:`~fingertip_grasp_ros.core.geometry.finite_points.finite_points`, the rule files
+        obey too: non-finite points are dropped, not refused).
     """
     height, width = int(message.height), int(message.width)
     point_step, row_step = int(message.point_step), int(message.row_step)
@@ -132,18 +141,18 @@ def from_pointcloud2(message, max_points: int = 5_000_000) -> CloudArrays:
         values = records[name]
         return (values[:, 0] if values.ndim > 1 else values).astype(np.float64)
 
-    with np.errstate(invalid='ignore', over='ignore'):
-        points = np.column_stack([column('x'), column('y'), column('z')])
-        keep = np.all(np.isfinite(points), axis=1)
-        normals = None
-        if all(name in names for name in _NORMAL_FIELDS):
-            normals = np.column_stack([column(name) for name in _NORMAL_FIELDS])
-            length = np.linalg.norm(normals, axis=1)
-            keep &= np.isfinite(length) & (length > 1e-6)
-            normals = normals[keep] / length[keep, None]
-    if not np.any(keep):
-        raise CloudFormatError(f'no finite point among {total}')
-    return CloudArrays(points[keep], normals, total, np.flatnonzero(keep))
+    points = np.column_stack([column('x'), column('y'), column('z')])
+    normals = None
+    if all(name in names for name in _NORMAL_FIELDS):
+        normals = np.column_stack([column(name) for name in _NORMAL_FIELDS])
+    try:
+        finite = finite_points(points, normals)
+    except ValueError as error:
+        raise CloudFormatError(str(error)) from None
+    normals = finite.normals
+    if normals is not None:
+        normals = normals / np.linalg.norm(normals, axis=1)[:, None]
+    return CloudArrays(finite.points, normals, total, finite.index)
 
 
 def is_optical_frame(frame_id: str) -> bool:

@@ -11,8 +11,8 @@ import os
 import tempfile
 
 import numpy as np
-import pybullet
 
+from fingertip_grasp_ros.core.hand.bullet import pybullet
 from fingertip_grasp_ros.core.cache_dir import default_cache_dir
 from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh
 

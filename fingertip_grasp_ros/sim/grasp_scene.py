@@ -35,9 +35,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet
 from scipy.spatial import ConvexHull
 
+from fingertip_grasp_ros.core.hand.bullet import pybullet
 from fingertip_grasp_ros.core.hand.barrett import (
     DISTAL_LIMITS, DISTAL_RATIO, FINGERS, FINGERTIP_LINKS, JOINT_NAMES, PROXIMAL_LIMITS,
     coupled_joints, preshape_joints)

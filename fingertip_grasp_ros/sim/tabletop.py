@@ -54,7 +54,7 @@ def resting_pose(mesh: TriangleMesh, settle_seconds: float = 2.0) -> tuple[np.nd
         The object frame's pose in the world: ``x_world = rotation @ x_object + translation``,
         with the lowest vertex on z = 0 and the object's centre above the origin.
     """
-    import pybullet
+    from fingertip_grasp_ros.core.hand.bullet import pybullet
 
     from fingertip_grasp_ros.sim.convex_pieces import convex_decomposition, quiet_stdout
 

@@ -1,7 +1,7 @@
 """``fingertip-grasp``: the command line.
 
 Exit status: 0 on success, 1 when no grasp (or no fingertip unit) was found, 2 on bad input
-(with a one-line reason on stderr).
+(with a one-line reason on stderr), 130 when stopped by Ctrl-C (SIGINT), as a shell reports it.
 """
 from __future__ import annotations
 
@@ -13,9 +13,16 @@ import time
 
 import numpy as np
 
+from fingertip_grasp_ros.tools.config_cli import add_config_commands
+from fingertip_grasp_ros.tools.planner_options import add_planner_arguments, planner_config
+from fingertip_grasp_ros.tools.replay_cli import add_replay_command
 from fingertip_grasp_ros.tools.sources import (
-    add_noise_argument, add_source_arguments, add_up_argument, add_view_argument, describe_view,
+    add_noise_argument, add_source_arguments, add_view_argument, describe_view,
     load_source, noise_of)
+
+
+#: The exit status after Ctrl-C (128 + SIGINT).
+INTERRUPTED = 130
 
 
 def _command_space(args) -> int:
@@ -77,7 +84,7 @@ def _command_plan(args) -> int:
 
     radius = fingertip_radius(args.radius)
     cloud, label = load_source(args)
-    config = _planner_config(args, grasp_count=args.grasps)
+    config = planner_config(args, grasp_count=args.grasps)
     with GraspPlanner(config) as planner:
         _load_manifold(planner)
         result = planner.plan(cloud, rng=np.random.default_rng(args.seed))
@@ -141,14 +148,6 @@ def _settings(items) -> tuple:
     return tuple(pairs)
 
 
-def _planner_config(args, **overrides):
-    from fingertip_grasp_ros.core.space.fingertip_space import fingertip_radius
-    from fingertip_grasp_ros.core.planner_config import PlannerConfig
-    return PlannerConfig(fingertip_radius=fingertip_radius(args.radius), friction=args.friction,
-                         max_rounds=args.max_rounds, time_budget=args.time_budget,
-                         completion=args.completion, **overrides)
-
-
 def _command_scan(args) -> int:
     from fingertip_grasp_ros.tools.scan import record_scan
     from fingertip_grasp_ros.sim.objects import load_object
@@ -163,32 +162,6 @@ def _command_scan(args) -> int:
           f'({"organised 640x480" if args.organized else "valid points only"}, '
           f'{args.storage}), {min(summary.points)}–{max(summary.points)} points per view')
     return 0
-
-
-def _command_replay(args) -> int:
-    if args.publish:
-        from fingertip_grasp_ros.ros.dds_profile import use_large_cloud_profile
-        use_large_cloud_profile()  # whole 640x480 frames between processes; before rclpy
-    from fingertip_grasp_ros.tools.progress import ProgressBar
-    from fingertip_grasp_ros.tools.replay import replay_offline
-
-    if args.publish:
-        from fingertip_grasp_ros.ros.bags import publish_bag
-        published = publish_bag(args.bag, topic=args.topic, rate=args.rate, loop=args.loop,
-                                clock=args.clock)
-        print(f'{args.bag}: published {published} clouds')
-        return 0 if published else 1
-    jsonl = args.jsonl or os.path.join(args.out, 'replay.jsonl')
-    out_bag = None if args.no_bag else (args.out_bag or os.path.join(args.out, 'grasps'))
-    summary = replay_offline(args.bag, topic=args.topic, every=args.every, jsonl_path=jsonl,
-                             out_bag=out_bag, config=_planner_config(args), seed=args.seed,
-                             fuse=args.fuse, progress=ProgressBar('planning'), up=args.up)
-    for error in summary.errors:
-        print(error, file=sys.stderr)
-    print(f'{args.bag}: {summary.clouds} clouds, {summary.planned} planned, '
-          f'{summary.successes} grasps, median planning time {summary.median_time:.2f} s; '
-          f'records: {jsonl}' + (f'; grasps bag: {out_bag}' if out_bag else ''))
-    return 0 if summary.planned else 1
 
 
 def _command_evaluate(args) -> int:
@@ -229,21 +202,18 @@ def _command_demo(args) -> int:
     return _command_plan(args)
 
 
+def _command_reindex(args) -> int:
+    from fingertip_grasp_ros.ros.bag_writer import reindex
+    print(f'{args.bag}: {reindex(args.bag)} messages, metadata.yaml written')
+    return 0
+
+
 def _command_objects(args) -> int:
     from fingertip_grasp_ros.sim.objects import BUILTIN_OBJECTS
     for name, spec in sorted(BUILTIN_OBJECTS.items()):
         print(f'{name:10s} {spec.description}')
     print(f'{"random_N":10s} pybullet_data random_urdfs object N (0 … 999), at its URDF scale')
     return 0
-
-
-def _add_planner_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument('--friction', type=float, default=0.5, metavar='MU',
-                        help='Coulomb friction coefficient (default 0.5)')
-    parser.add_argument('--max-rounds', type=int, default=20, help='restarts of Algorithm 1')
-    parser.add_argument('--time-budget', type=float, default=10.0, metavar='SECONDS')
-    parser.add_argument('--completion', choices=('mirror', 'none'), default='mirror',
-                        help='complete a single view on a table by symmetry (default) or not')
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -274,7 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help='write a PNG plot of Psi, Q and R over the iterations')
     plan.add_argument('--grasps', type=int, default=1, metavar='K',
                       help='collect the K best distinct grasps (default 1)')
-    _add_planner_arguments(plan)
+    add_planner_arguments(plan)
     plan.set_defaults(handler=_command_plan)
 
     scan = commands.add_parser('scan', help='record virtual single-view scans into a rosbag2')
@@ -285,37 +255,14 @@ def build_parser() -> argparse.ArgumentParser:
     scan.add_argument('--table', action='store_true',
                       help='the object stands on a table the camera sees too (0.6 m away, '
                            '40 degrees down)')
-    scan.add_argument('--storage', choices=('sqlite3', 'mcap'), default='sqlite3')
+    scan.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
+                      help='the bag\'s storage (default mcap, as ros2 bag record on Jazzy)')
     scan.add_argument('--organized', action='store_true',
                       help='640x480 organised clouds with NaN holes (default: valid points)')
     scan.add_argument('--seed', type=int, default=0)
     scan.set_defaults(handler=_command_scan)
 
-    replay = commands.add_parser('replay', help='plan the clouds of a bag, or publish them')
-    replay.add_argument('bag', help='a rosbag2 folder (sqlite3 or mcap)')
-    replay.add_argument('--topic', default=None,
-                        help='the PointCloud2 topic (default: the only one in the bag)')
-    replay.add_argument('--every', type=int, default=1, metavar='N', help='every N-th cloud')
-    replay.add_argument('--out', default='out/replay', help='folder for the results')
-    replay.add_argument('--jsonl', default=None, metavar='PATH', help='JSON lines results')
-    replay.add_argument('--out-bag', default=None, metavar='BAG', help='output bag folder')
-    replay.add_argument('--no-bag', action='store_true', help='write no output bag')
-    replay.add_argument('--radius', default='r1', help='r1, r2 or metres')
-    replay.add_argument('--fuse', type=int, default=1, metavar='K',
-                        help='plan on the newest K clouds merged, each brought into the fixed '
-                             'frame of the bag\'s /tf at its stamp')
-    replay.add_argument('--seed', type=int, default=0)
-    add_up_argument(replay)
-    _add_planner_arguments(replay)
-    replay.add_argument('--publish', action='store_true',
-                        help='play the clouds onto the ROS graph instead (like ros2 bag play)')
-    replay.add_argument('--rate', type=float, default=1.0, help='playback speed factor')
-    replay.add_argument('--loop', action='store_true', help='play again and again')
-    replay.add_argument('--clock', action='store_true',
-                        help='with --publish: keep the recorded stamps and publish /clock from '
-                             'the bag\'s time (for nodes with use_sim_time); without it each '
-                             'cloud is stamped with the time it is published')
-    replay.set_defaults(handler=_command_replay)
+    add_replay_command(commands)
 
     evaluation = commands.add_parser('evaluate', help="the paper's experiments and baselines")
     evaluation.add_argument('--objects', default='bunny',
@@ -339,8 +286,15 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                             help='another planner setting (a PlannerConfig field), repeatable')
     engines.add_judge_arguments(evaluation)
-    _add_planner_arguments(evaluation)
+    add_planner_arguments(evaluation)
     evaluation.set_defaults(handler=_command_evaluate)
+
+    mend = commands.add_parser('reindex', help='make a bag cut short by a crash open again '
+                                               '(like ros2 bag reindex)')
+    mend.add_argument('bag', help='the bag folder (one .mcap or .db3 file)')
+    mend.set_defaults(handler=_command_reindex)
+
+    add_config_commands(commands)
 
     commands.add_parser('objects', help='list the built-in objects').set_defaults(
         handler=_command_objects)
@@ -359,6 +313,9 @@ def main(argv=None) -> int:
     except (ValueError, FileNotFoundError) as error:  # BagError is a ValueError
         print(f'fingertip-grasp: error: {error}', file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C: what was written so far is kept (files are closed)
+        print(f'\nfingertip-grasp {args.command}: interrupted', file=sys.stderr)
+        return INTERRUPTED
 
 
 if __name__ == '__main__':

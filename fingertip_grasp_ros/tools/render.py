@@ -85,7 +85,7 @@ def render_grasp(mesh, grasp, path: str, title: str = '', size=(480, 400),
     size : (width, height)
         Pixels of each view.
     """
-    import pybullet
+    from fingertip_grasp_ros.core.hand.bullet import pybullet
     from PIL import Image, ImageDraw
 
     from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
@@ -139,7 +139,7 @@ def render_grasp(mesh, grasp, path: str, title: str = '', size=(480, 400),
 
 def _draw_table(client: int, up: np.ndarray, offset: float, near: np.ndarray) -> None:
     """A grey 60 cm slab whose top is the plane ``up . x + offset = 0``, under ``near``."""
-    import pybullet
+    from fingertip_grasp_ros.core.hand.bullet import pybullet
     from scipy.spatial.transform import Rotation
     turn, _ = Rotation.align_vectors([up], [[0.0, 0.0, 1.0]])
     centre = near - (near @ up + offset) * up - 0.01 * up

@@ -12,8 +12,9 @@ from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.core.geometry.transform_buffer import TransformBuffer, TransformError
 from fingertip_grasp_ros.core.hand.urdf import UrdfModel
 from fingertip_grasp_ros.ros import messages
+from fingertip_grasp_ros.ros.bag_writer import BagWriter
 from fingertip_grasp_ros.ros.bags import (
-    BagError, BagWriter, cloud_topic, open_bag, read_clouds, read_transforms)
+    BagError, bag_storage, cloud_topic, open_bag, read_clouds, read_transforms)
 from fingertip_grasp_ros.ros.cloud_views import CloudToPlan, cloud_to_plan
 from fingertip_grasp_ros.ros.parameters import NO_POINT
 from fingertip_grasp_ros.ros.plan_jobs import CloudItem, Refusal
@@ -42,14 +43,16 @@ class ReplaySummary:
 def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
                    jsonl_path: str | None = None, out_bag: str | None = None,
                    config: PlannerConfig = PlannerConfig(), seed: int = 0,
-                   storage: str = 'sqlite3', fuse: int = 1, progress=None,
+                   storage: str | None = None, fuse: int = 1, progress=None,
                    up=None) -> ReplaySummary:
     """Plan a grasp for every ``every``-th cloud of a bag.
 
     Writes one JSON line per considered cloud (stamp, success, reason, pose, joints,
     pre-shape, quality, time) and, when ``out_bag`` is given, a bag with ``grasp/pose``,
     ``grasp/joint_states``, ``grasp/preshape`` and ``grasp/markers`` stamped like their input
-    clouds. ``up`` (3,), in the clouds' frame, says where up is (a segmented view is then
+    clouds, in ``storage`` ('mcap' or 'sqlite3'; default the input bag's); both outputs are
+    whole after each cloud, so a run killed midway leaves every record and grasp before it.
+    ``up`` (3,), in the clouds' frame, says where up is (a segmented view is then
     planned on a support under it; without it a camera-frame view's up is estimated); each
     record says which up and completion were used. Plan ``i`` uses the generator
     ``default_rng([seed, index])``, so a result does
@@ -84,7 +87,7 @@ def replay_offline(path: str, *, topic: str | None = None, every: int = 1,
             os.makedirs(os.path.dirname(os.path.abspath(jsonl_path)), exist_ok=True)
             records = open(jsonl_path, 'w')
         if out_bag:
-            writer = BagWriter(out_bag, GRASP_TOPICS, storage)
+            writer = BagWriter(out_bag, GRASP_TOPICS, storage or bag_storage(reader))
         hand = UrdfModel()
         with GraspPlanner(config) as planner:
             for item in read_clouds(reader, topic):
@@ -159,6 +162,7 @@ def _write_grasp(writer: BagWriter, hand: UrdfModel, config: PlannerConfig, resu
                            ('/grasp/preshape', messages.joint_state(grasp, header, True)),
                            ('/grasp/markers', markers)):
         writer.write(topic, timestamp_ns, message)
+    writer.checkpoint()  # the four messages of a grasp are what a crash must keep whole
 
 
 def _bag_transforms(reader) -> TransformBuffer:

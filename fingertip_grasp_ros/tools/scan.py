@@ -6,8 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fingertip_grasp_ros.ros.bags import (
-    CLOUD_TYPE, DEFAULT_FRAME, DEFAULT_TOPIC, BagWriter, stamp_message)
+from fingertip_grasp_ros.ros.bag_writer import BagWriter
+from fingertip_grasp_ros.ros.bags import CLOUD_TYPE, DEFAULT_FRAME, DEFAULT_TOPIC, stamp_message
 from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_ros_message
 from fingertip_grasp_ros.sim.scanner import VirtualDepthSensor, circling_directions
 
@@ -20,7 +20,7 @@ class ScanSummary:
 
 
 def record_scan(mesh, path: str, views: int, *, noise_std: float = 0.0,
-                storage: str = 'sqlite3', organized: bool = False, rate_hz: float = 20.0,
+                storage: str = 'mcap', organized: bool = False, rate_hz: float = 20.0,
                 start_ns: int | None = None, topic: str = DEFAULT_TOPIC,
                 frame_id: str = DEFAULT_FRAME, object_frame: str | None = None,
                 table: bool = False, rng: np.random.Generator | None = None,
@@ -78,6 +78,7 @@ def record_scan(mesh, path: str, views: int, *, noise_std: float = 0.0,
                                                          stamp_message(stamp_ns)))
             writer.write_transform('/tf', stamp_ns, object_frame, frame_id,
                                    view.camera_position, view.camera_rotation)
+            writer.checkpoint()
             if progress:
                 progress(index + 1, views)
     return summary

@@ -17,6 +17,7 @@ from geometry_msgs.msg import PoseStamped
 from fingertip_grasp_ros.core.planner import GraspPlanner
 from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.ros import bags
+from fingertip_grasp_ros.ros.bag_writer import STORAGES, BagWriter
 from fingertip_grasp_ros.ros.planner_node import RESULT_QOS
 from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_point_cloud, to_ros_message
 from fingertip_grasp_ros.sim.objects import load_object
@@ -86,7 +87,7 @@ def test_scan_then_replay_matches_planning_directly(tmp_path, bunny, manifold, s
 def write_bag(path, entries, storage='sqlite3'):
     """entries: (topic, msgtype, bytes) in order."""
     typestore = get_typestore(Stores.ROS2_JAZZY)
-    with Writer(path, version=9, storage_plugin=bags.STORAGES[storage]) as writer:
+    with Writer(path, version=9, storage_plugin=STORAGES[storage]) as writer:
         connections = {}
         for k, (topic, msgtype, raw) in enumerate(entries):
             if topic not in connections:
@@ -160,8 +161,7 @@ def test_publish_plays_a_bag_into_a_running_node(tmp_path, bunny, manifold, ros_
     record_scan(bunny, bag, 2, rng=np.random.default_rng(0))
     node = subprocess.Popen(
         [str(Path(sys.executable).with_name('planner_node')), '--ros-args',
-         '-p', 'friction:=1.0', '-p', 'max_rounds:=60', '-p', 'time_budget:=60.0',
-         '-r', 'points:=/camera/depth/points'],
+         '-p', 'friction:=1.0', '-p', 'max_rounds:=60', '-p', 'time_budget:=60.0'],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=dict(os.environ))
     try:
         client = spin(rclpy.create_node('bag_test', context=ros_context))
@@ -173,6 +173,8 @@ def test_publish_plays_a_bag_into_a_running_node(tmp_path, bunny, manifold, ros_
              '--publish', '--rate', '2'],
             capture_output=True, text=True, timeout=120, env=dict(os.environ))
         assert player.returncode == 0, player.stderr
+        # The recorded /camera/depth/points goes to `points`, where the node listens unremapped.
+        assert 'recorded on /camera/depth/points on /points' in player.stdout
         assert 'published message 0' in player.stdout and 'published 2 clouds' in player.stdout
         assert wait_for(lambda: poses, 120.0), node.stdout
         assert poses[0].header.frame_id == 'camera_depth_optical'
@@ -205,7 +207,7 @@ def test_replay_fuses_views_with_the_camera_poses_on_tf(tmp_path, manifold):
     assert all(r['pose']['frame_id'] == 'table' for r in fused)
     with pytest.raises(ValueError, match='no /tf'):
         bare = str(tmp_path / 'bare')
-        with bags.BagWriter(bare, {'/camera/depth/points': bags.CLOUD_TYPE}) as writer:
+        with BagWriter(bare, {'/camera/depth/points': bags.CLOUD_TYPE}) as writer:
             writer.write('/camera/depth/points', 1, to_ros_message(
                 pack_cloud(np.random.default_rng(0).uniform(size=(200, 3))),
                 'camera_depth_optical'))

@@ -14,6 +14,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.spatial import cKDTree
 
+from fingertip_grasp_ros.core.geometry.finite_points import finite_points
+
 _log = logging.getLogger(__name__)
 
 #: An object whose largest bounding-box side is outside this range cannot be one a Barrett
@@ -26,8 +28,6 @@ MAX_SCENE_EXTENT = 20.0
 
 POINT_CLOUD_SUFFIXES = ('.ply', '.pcd', '.xyz', '.xyzn', '.xyzrgb', '.pts')
 MESH_SUFFIXES = ('.obj', '.stl', '.off', '.gltf', '.glb')
-
-
 def _as_points(points, name: str) -> np.ndarray:
     array = np.asarray(points, dtype=float)
     if array.ndim != 2 or array.shape[1] != 3:
@@ -390,18 +390,28 @@ def load_cloud(path, *, mesh_samples: int = 30000, rng: np.random.Generator | No
     if points.shape[0] == 0:
         raise ValueError(f'{path}: no points could be read')
     normals = np.asarray(o3d_cloud.normals) if o3d_cloud.has_normals() else None
-    if normals is not None and np.any(np.linalg.norm(normals, axis=1) < 1e-9):
-        _log.warning('%s: some normals are zero; ignoring the file\'s normals', path)
-        normals = None
-    view_axis = None
-    if isinstance(viewpoint, str):
-        if viewpoint != 'file':
-            raise ValueError(f"viewpoint must be 'file', None or 3 numbers, got {viewpoint!r}")
-        viewpoint, view_axis = _pcd_viewpoint(path) if suffix == '.pcd' else (np.zeros(3), None)
-        if np.all(points.min(axis=0) < viewpoint) and np.all(points.max(axis=0) > viewpoint):
-            _log.info('%s: the points surround the sensor origin: taken as a merged scan', path)
-            viewpoint, view_axis = None, None
+    if normals is not None:
+        with np.errstate(invalid='ignore'):
+            zero = np.linalg.norm(normals, axis=1) < 1e-9
+        if np.any(zero & np.all(np.isfinite(points), axis=1)):
+            _log.warning('%s: some normals are zero; ignoring the file\'s normals', path)
+            normals = None
     try:
+        finite = finite_points(points, normals)
+        if finite.dropped:
+            _log.warning('%s: dropped %d of %d points with NaN or Inf values', path,
+                         finite.dropped, points.shape[0])
+        points, normals = finite.points, finite.normals
+        view_axis = None
+        if isinstance(viewpoint, str):
+            if viewpoint != 'file':
+                raise ValueError(f"viewpoint must be 'file', None or 3 numbers, got {viewpoint!r}")
+            viewpoint, view_axis = (_pcd_viewpoint(path) if suffix == '.pcd'
+                                    else (np.zeros(3), None))
+            if np.all(points.min(axis=0) < viewpoint) and np.all(points.max(axis=0) > viewpoint):
+                _log.info('%s: the points surround the sensor origin: taken as a merged scan',
+                          path)
+                viewpoint, view_axis = None, None
         return PointCloud(points, normals, frame_id=frame_id, viewpoint=viewpoint,
                           view_axis=view_axis)
     except ValueError as error:

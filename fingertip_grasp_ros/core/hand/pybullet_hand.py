@@ -15,8 +15,8 @@ import tempfile
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet
 
+from fingertip_grasp_ros.core.hand.bullet import pybullet
 from fingertip_grasp_ros.core.hand.barrett import (
     DISTAL_LIMITS, DISTAL_RATIO, FINGER_JOINTS, FINGERS, JOINT_LOWER, JOINT_NAMES,
     JOINT_UPPER, PROXIMAL_LIMITS, coupled_joints)
