@@ -123,7 +123,7 @@ class GraspTracker:
 
     def update(self, cloud: PointCloud, rng: np.random.Generator | None = None,
                cancel: threading.Event | None = None, deadline: float | None = None,
-               progress=None) -> PlanResult:
+               progress=None, seed: int | None = None) -> PlanResult:
         """The answer for a new frame: the current grasp re-validated on it, or a new plan.
 
         Parameters are those of :meth:`GraspPlanner.plan`. The answer's ``tracking`` says
@@ -136,7 +136,7 @@ class GraspTracker:
             if kept.success:
                 return kept
             verdict = kept.tracking
-        result = self.planner.plan(cloud, rng, cancel, deadline, progress)
+        result = self.planner.plan(cloud, rng, cancel, deadline, progress, seed)
         result.tracking = verdict
         self.adopt(cloud, result)
         return result
