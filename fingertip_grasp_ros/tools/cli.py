@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 
+from fingertip_grasp_ros.tools import noise_sweep
 from fingertip_grasp_ros.tools.config_cli import add_config_commands
 from fingertip_grasp_ros.tools.planner_options import add_planner_arguments, planner_config
 from fingertip_grasp_ros.tools.replay_cli import add_replay_command
@@ -171,14 +172,19 @@ def _command_evaluate(args) -> int:
     objects = [name.strip() for name in args.objects.split(',') if name.strip()]
     radii = [name.strip() for name in args.radius.split(',') if name.strip()]
     methods = [name.strip() for name in args.methods.split(',') if name.strip()]
-    rows = evaluate.evaluate(objects, radii, args.runs, args.out, methods=methods,
-                             partial=args.partial, view=args.view, noise=noise_of(args),
-                             backend=backends.backend_from_args(args), seed=args.seed,
-                             friction=args.friction, max_rounds=args.max_rounds,
-                             time_budget=args.time_budget, table=args.table, fuse=args.fuse,
-                             completion=args.completion, protocol=args.protocol,
-                             physics=args.physics, settings=_settings(args.set),
-                             progress=ProgressBar('evaluating'))
+    levels, shares = noise_sweep.levels_from_args(args)
+    common = dict(methods=methods, partial=args.partial, view=args.view,
+                  backend=backends.backend_from_args(args), seed=args.seed,
+                  friction=args.friction, max_rounds=args.max_rounds,
+                  time_budget=args.time_budget, table=args.table, fuse=args.fuse,
+                  completion=args.completion, protocol=args.protocol,
+                  physics=args.physics, settings=_settings(args.set))
+    if len(levels) * len(shares) > 1:  # one evaluation per level, one table of them all
+        return noise_sweep.print_sweep(objects, radii, args.runs, args.out, levels, shares,
+                                       common)
+    rows = evaluate.evaluate(objects, radii, args.runs, args.out, noise=levels[0],
+                             flying_pixels=shares[0], progress=ProgressBar('evaluating'),
+                             **common)
     print(evaluate.markdown_table(rows), end='')
     print(f'tables: {os.path.join(args.out, "results.md")}, '
           f'{os.path.join(args.out, "results.csv")}; runs: {os.path.join(args.out, "runs.jsonl")}')
@@ -271,7 +277,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument('--radius', default='r1,r2', help='comma-separated radii')
     evaluation.add_argument('--methods', default='hfts,flat,random',
                             help='hfts (Algorithm 1), flat, random')
-    add_noise_argument(evaluation)
+    noise_sweep.add_arguments(evaluation)
     evaluation.add_argument('--partial', action='store_true', help='plan on a single view')
     evaluation.add_argument('--table', action='store_true',
                             help='each object stands on a table the camera sees too; '

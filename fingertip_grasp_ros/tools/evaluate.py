@@ -17,7 +17,6 @@ records at the end.
 """
 from __future__ import annotations
 
-import csv
 import functools
 import json
 import os
@@ -26,7 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fingertip_grasp_ros.tools.engines import engines_of, mujoco_summary
+from fingertip_grasp_ros.tools.engines import engines_of
+from fingertip_grasp_ros.tools.evaluation_tables import (  # noqa: F401 (their old home)
+    COLUMNS, markdown_table, summarise, write_tables)
 
 METHODS = ('hfts', 'flat', 'random')
 TOLERANCE_SAMPLES = 100
@@ -53,6 +54,7 @@ class Task:
     protocol: bool = False  # also DexGraspBench's disturbance protocol
     settings: tuple = ()    # other PlannerConfig fields, as (name, value) pairs
     physics: str = 'pybullet'  # the engines of the hold test and protocol (tools/engines.py)
+    flying_pixels: float = 0.0  # share of the pixels beside a depth edge that fly (on a table)
 
     @property
     def key(self) -> tuple:
@@ -129,8 +131,9 @@ def _table_scan(task: Task, scene, rng):
 
     azimuth, elevation = task.view if task.view is not None else (
         tabletop.DEFAULT_AZIMUTH_DEG, tabletop.DEFAULT_ELEVATION_DEG)
+    flying = tabletop.FlyingPixels(task.flying_pixels) if task.flying_pixels else None
     if task.partial and task.fuse == 1:
-        frame = scene.view(azimuth, elevation, task.noise, rng)
+        frame = scene.view(azimuth, elevation, task.noise, rng, flying)
         return frame.optical_cloud(), frame.camera_pose
     # fused views evenly round the object: two are the first and the one the planner asks for
     # when one view is not enough (the camera turned half way round)
@@ -138,7 +141,7 @@ def _table_scan(task: Task, scene, rng):
                 for k in range(task.fuse if task.partial else 8)]
     views = []
     for view_azimuth in azimuths:
-        frame = scene.view(view_azimuth, elevation, task.noise, rng).view.cloud(
+        frame = scene.view(view_azimuth, elevation, task.noise, rng, flying).view.cloud(
             tabletop.TABLE_FRAME)
         views.append(PointCloud(frame.points, viewpoint=frame.viewpoint,
                                 frame_id=frame.frame_id))
@@ -174,6 +177,8 @@ def run_task(task: Task) -> dict:
               'reason': result.reason, 'stable': False, 'held': False,
               'partial': task.partial, 'view': task.view, 'noise': task.noise,
               'table': task.table, 'fuse': task.fuse, 'completion': result.completion,
+              'flying_pixels': task.flying_pixels,
+              'depth': None if result.depth is None else result.depth.describe(),
               'scene': None if result.scene is None else result.scene.describe(),
               'hand_in_table': False}
     # Preparing a cloud (fingertip space, hierarchy, collision surface) happens once per
@@ -250,13 +255,15 @@ def _refuse_other_scans(records, path: str, asked: dict) -> None:
 def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partial=False,
              view=None, noise=0.0, jobs=1, seed=0, friction=0.5, max_rounds=20,
              time_budget=10.0, table=False, fuse=1, completion='mirror', protocol=False,
-             settings=(), backend=None, physics='pybullet',
+             settings=(), backend=None, physics='pybullet', flying_pixels=0.0,
              progress=lambda done, total: None) -> list[dict]:
     """Run (or resume) the evaluation; returns the summary rows.
 
     ``table`` stands each object on a table the camera sees too; ``fuse`` merges that many
     views (evenly round the object) of a partial scan; ``completion`` is the planner's ('mirror',
-    'none'); ``backend`` runs the runs (:mod:`.backends`; default ``jobs`` local processes)."""
+    'none'); ``flying_pixels`` the share of pixels beside a depth edge that fly
+    (:class:`~fingertip_grasp_ros.sim.scanner.FlyingPixels`, with ``table``); ``backend`` runs
+    the runs (:mod:`.backends`; default ``jobs`` local processes)."""
     from fingertip_grasp_ros.core.space.fingertip_space import fingertip_radius
     from fingertip_grasp_ros.tools.backends import LocalBackend
     from fingertip_grasp_ros.sim.objects import object_mesh
@@ -280,16 +287,20 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
     if fuse < 1 or (fuse > 1 and not (partial and table)):
         raise ValueError('--fuse merges views of a partial scan on a table: add --partial '
                          '--table, and fuse at least 1 view')
+    if flying_pixels and not table:
+        raise ValueError('--flying-pixels applies to the tabletop frames: add --table')
+    if not 0 <= flying_pixels <= 1:
+        raise ValueError(f'--flying-pixels is a share in [0, 1], got {flying_pixels}')
     _refuse_other_scans(records, path, {
         'partial': partial, 'view': None if view is None else list(view), 'noise': noise,
-        'table': table, 'fuse': fuse})
+        'table': table, 'fuse': fuse, 'flying_pixels': flying_pixels})
     done = {(r['object'], r['radius'], r['method'], r['run']) for r in records}
     total = len(objects) * len(radii) * len(methods) * runs
 
     def tasks_for(method, budgets):
         return [Task(o, rn, r, method, k, seed, partial, view, noise, friction, max_rounds,
                      time_budget, budgets.get((o, rn), 0), table, fuse, completion, protocol,
-                     tuple(settings), physics)
+                     tuple(settings), physics, flying_pixels)
                 for o in objects for rn, r in radii.items() for k in range(runs)
                 if (o, rn, method, k) not in done]
 
@@ -318,115 +329,6 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
     rows = summarise(records, objects, list(radii), present)
     write_tables(rows, out_dir)
     return rows
-
-
-def _mean_std(values) -> str:
-    values = [v for v in values if v is not None]
-    if not values:
-        return '–'
-    return f'{100 * np.mean(values):.0f} ± {100 * np.std(values):.0f} %'
-
-
-def _mean_positive(values) -> float | None:
-    values = [v for v in values if v]
-    return float(np.mean(values)) if values else None
-
-
-def summarise(records, objects, radii, methods) -> list[dict]:
-    rows = []
-    for o in objects:
-        for rn in radii:
-            for m in methods:
-                group = [r for r in records
-                         if (r['object'], r['radius'], r['method']) == (o, rn, m)]
-                if not group:
-                    continue
-                passed = [r for r in group if r['planned']]
-                rows.append({
-                    'object': o, 'radius': rn, 'method': m, 'runs': len(group),
-                    'units': int(np.median([r['units'] for r in group])),
-                    'stable_pct': 100 * np.mean([r['stable'] for r in group]),
-                    'held_pct': 100 * np.mean([r.get('held', False) for r in group])
-                    if any('held_reason' in r for r in group) or not passed else None,
-                    'protocol_pct': (100 * np.mean([r.get('protocol_held', False)
-                                                    for r in group])
-                                     if any('protocol_held' in r for r in group) else None),
-                    'planned_pct': 100 * len(passed) / len(group),
-                    **mujoco_summary(group),
-                    # the paper's reading of Stable %: of the grasps that were executed
-                    'executed_stable_pct': (100 * np.mean([r['stable'] for r in passed])
-                                            if passed else None),
-                    'rounds': float(np.mean([r['rounds'] for r in passed])) if passed else None,
-                    'time_per_round': float(np.mean([r['time_per_round'] for r in group])),
-                    # per prepared cloud: noise-free scans are prepared once per worker
-                    'prepare_time': _mean_positive([r.get('prepare_time') for r in group]),
-                    'time_to_grasp': float(np.median([r['time'] for r in passed]))
-                    if passed else None,
-                    'evaluations_to_grasp': float(np.median([r['evaluations'] for r in passed]))
-                    if passed else None,
-                    # over every run, a run without a grasp counting as never reaching one: the
-                    # successful runs alone favour a method that fails often (its successes are
-                    # the easy runs)
-                    'evaluations_all_runs': float(np.median(
-                        [r['evaluations'] if r['planned'] else np.inf for r in group])),
-                    'tolerance_1r': _mean_std([r.get('tolerance_1r') for r in passed]),
-                    'tolerance_2r': _mean_std([r.get('tolerance_2r') for r in passed]),
-                    'hand_in_table': int(sum(bool(r.get('hand_in_table')) for r in group)),
-                    # of the executed grasps' contacts, the share on completed surface
-                    'completed_contacts': (100 * (1 - np.mean(
-                        [r.get('observed_contacts', 3) / 3 for r in passed])) if passed
-                        else None),
-                })
-    return rows
-
-
-COLUMNS = [('object', 'Object'), ('radius', 'r'), ('method', 'method'), ('units', '#units'),
-           ('stable_pct', 'Stable %'), ('rounds', 'Rounds'), ('time_per_round', 'Time/Round'),
-           ('held_pct', 'Held %'), ('protocol_pct', 'Held, DexGraspBench %'),
-           ('held_mujoco_pct', 'Held, MuJoCo %'),
-           ('protocol_mujoco_pct', 'DexGraspBench, MuJoCo %'),
-           ('engines_agree_pct', 'engines agree %'),
-           ('prepare_time', 'prepare'), ('runs', 'runs'),
-           ('planned_pct', 'planned %'),
-           ('executed_stable_pct', 'stable % of planned'), ('time_to_grasp', 'time to grasp'),
-           ('evaluations_to_grasp', 'evaluations to grasp'),
-           ('evaluations_all_runs', 'evaluations, all runs'), ('tolerance_1r', 'tolerance 1 r'),
-           ('tolerance_2r', 'tolerance 2 r'), ('hand_in_table', 'hand in table'),
-           ('completed_contacts', 'contacts on completed surface %')]
-
-
-def _cell(key, value) -> str:
-    if value is None:
-        return '–'
-    if key.endswith('_pct') or key == 'completed_contacts':
-        return f'{value:.0f}'
-    if key in ('time_per_round', 'time_to_grasp', 'prepare_time'):
-        return f'{value:.2f} s'
-    if key == 'rounds':
-        return f'{value:.2f}'
-    if key == 'evaluations_all_runs' and not np.isfinite(value):
-        return 'not reached'
-    if key in ('evaluations_to_grasp', 'evaluations_all_runs'):
-        return f'{value:.0f}'
-    return str(value)
-
-
-def markdown_table(rows) -> str:
-    lines = ['| ' + ' | '.join(title for _, title in COLUMNS) + ' |',
-             '|' + '---|' * len(COLUMNS)]
-    for row in rows:
-        lines.append('| ' + ' | '.join(_cell(k, row[k]) for k, _ in COLUMNS) + ' |')
-    return '\n'.join(lines) + '\n'
-
-
-def write_tables(rows, out_dir: str) -> None:
-    with open(os.path.join(out_dir, 'results.md'), 'w') as out:
-        out.write(markdown_table(rows))
-    with open(os.path.join(out_dir, 'results.csv'), 'w', newline='') as out:
-        writer = csv.DictWriter(out, fieldnames=[k for k, _ in COLUMNS])
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: row[k] for k, _ in COLUMNS})
 
 
 def plot_tolerance(rows, path: str) -> None:

@@ -111,7 +111,16 @@ def test_a_cloud_that_is_no_organised_frame_is_left_as_it_is(rng):
     cloud = PointCloud(rng.normal(size=(500, 3)) * 0.05, viewpoint=np.zeros(3))
     cleaned = clean_depth(cloud)
     assert cleaned.cloud is cloud and cleaned.noise is None
-    assert 'not an organised frame' in cleaned.describe()
+    assert 'not a full-resolution organised frame' in cleaned.describe()
+
+
+def test_a_frame_thinned_below_its_pixels_is_left_as_it_is(mug):
+    from fingertip_grasp_ros.core.geometry.cloud import voxel_downsample
+    frame = mug.view(noise_std=0.002, rng=np.random.default_rng(9)).optical_cloud()
+    thinned = voxel_downsample(frame, 0.003)
+    assert thinned.pixels is not None
+    assert clean_depth(thinned).cloud is thinned
+    assert clean_depth(frame).noise == pytest.approx(0.002, rel=0.15)
 
 
 def test_the_clean_up_can_be_turned_off(mug):

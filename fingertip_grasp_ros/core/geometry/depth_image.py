@@ -14,10 +14,11 @@ is therefore cleaned in its image, where neighbours cost nothing to find:
    ``6 sigma^2`` under independent noise of ``sigma``; its median absolute value (times
    1.4826, over ``sqrt(6)``) estimates ``sigma`` and ignores the few triplets across an edge.
 2. **Flying pixels.** A pixel is kept when at least ``flying_pixel_support`` of the other
-   pixels of its 5 x 5 window lie within a range step ``4 sigma + 6 footprint`` of its own
-   (``footprint``: the width one pixel covers at that range; 6 footprints allow a surface
-   turned 70 degrees from the ray over two pixels). A surface point has a dozen such
-   neighbours; a point floating between two surfaces has almost none.
+   24 pixels of its 5 x 5 window (in proportion, when some of them have no point: a thinned
+   frame) lie within a range step ``4 sigma + 6 footprint`` of its own (``footprint``: the
+   width one pixel covers at that range; 6 footprints allow a surface turned 70 degrees from
+   the ray over two pixels). A surface point has a dozen such neighbours; a point floating
+   between two surfaces has almost none.
 3. **Smoothing.** A bilateral filter on the range image (separable: rows, then columns),
    spatial width ``sigma / (residual_noise * sqrt(4 pi))`` pixels, so that averaging leaves
    about ``residual_noise`` (capped at ``max_smoothing_px``), range width ``3 sigma`` so that it
@@ -25,8 +26,9 @@ is therefore cleaned in its image, where neighbours cost nothing to find:
    the weights are symmetric and the mean stays on the surface; frames already quieter than
    ``residual_noise`` are left as they are.
 
-A cloud without pixels or viewpoint (a merged scan, a mesh, a file without them) is returned
-unchanged, with its noise unknown.
+A cloud without pixels or viewpoint (a merged scan, a mesh, a file without them), or one
+thinned so that fewer than half its points have a neighbour in the image
+(:data:`MIN_FILL`), is returned unchanged, with its noise unknown.
 """
 from __future__ import annotations
 
@@ -50,6 +52,8 @@ _FLYING_SLANT_FOOTPRINTS = 6.0
 #: The bilateral filter's range width, in noise deviations: wide enough to average the noise,
 #: narrow enough to stop at a depth edge.
 _RANGE_KERNEL_NOISE = 3.0
+#: Below this :attr:`RangeImage.fill` the cloud is no full-resolution frame: left as it is.
+MIN_FILL = 0.5
 #: 1.4826 turns a median absolute deviation into a standard deviation for Gaussian noise.
 _MAD_TO_SIGMA = 1.4826
 
@@ -69,8 +73,8 @@ class DepthCleanupConfig:
         Largest spatial width (pixels, one standard deviation) of the smoothing.
         Range [0.5, 10] px.
     flying_pixel_support : int
-        Neighbours (of the 24 in a 5 x 5 window) a pixel needs on its own surface to be kept;
-        0 keeps every pixel. Range [0, 24].
+        Neighbours (of the 24 in a 5 x 5 window, in proportion to those with a point) a pixel
+        needs on its own surface to be kept; 0 keeps every pixel. Range [0, 24].
     """
 
     depth_smoothing: str = choice(
@@ -115,7 +119,7 @@ class CleanedDepth:
 
     def describe(self) -> str:
         if self.noise is None:
-            return 'depth: not an organised frame, used as it is'
+            return 'depth: not a full-resolution organised frame, used as it is'
         return (f'depth noise {self.noise * 1000:.1f} mm, {self.flying_pixels} flying pixels '
                 f'dropped, ' + (f'smoothed over {self.smoothing_px:.1f} px'
                                 if self.smoothing_px else 'not smoothed'))
@@ -135,12 +139,16 @@ class RangeImage:
         (row, column) of each cloud point.
     footprint : float
         Angle (rad) between neighbouring pixels' rays: a pixel is ``range * footprint`` wide.
+    fill : float
+        Pairs of side-by-side pixels that both have a point, per point and direction: about 1
+        for a camera's frame, far less for one thinned to a coarser spacing than its pixels.
     """
 
     ranges: np.ndarray
     directions: np.ndarray
     pixels: np.ndarray
     footprint: float
+    fill: float
 
     @classmethod
     def of(cls, cloud: PointCloud) -> RangeImage | None:
@@ -162,7 +170,7 @@ class RangeImage:
         cosines = cosines[np.isfinite(cosines)]
         footprint = float(np.median(np.arccos(np.clip(cosines, -1, 1)))) if cosines.size \
             else 0.0
-        return cls(ranges, directions, cloud.pixels, footprint)
+        return cls(ranges, directions, cloud.pixels, footprint, cosines.size / (2 * len(cloud)))
 
     def at_points(self, image: np.ndarray) -> np.ndarray:
         """Values of an image (height, width) at the cloud's points, shape (N,)."""
@@ -197,15 +205,20 @@ def estimate_depth_noise(ranges: np.ndarray) -> float | None:
 
 def flying_pixels(ranges: np.ndarray, noise: float, footprint: float, support: int
                   ) -> np.ndarray:
-    """Pixels (height, width) of ``ranges`` with fewer than ``support`` neighbours of their
-    5 x 5 window on their own surface (module docstring, step 2); False where NaN."""
+    """Pixels (height, width) of ``ranges`` with too few neighbours of their 5 x 5 window on
+    their own surface (module docstring, step 2); False where NaN."""
     step = _FLYING_NOISE_STEPS * noise + _FLYING_SLANT_FOOTPRINTS * footprint * ranges
     near = np.zeros(ranges.shape, dtype=np.int64)
+    present = np.zeros(ranges.shape, dtype=np.int64)
     for rows in range(-_FLYING_WINDOW, _FLYING_WINDOW + 1):
         for columns in range(-_FLYING_WINDOW, _FLYING_WINDOW + 1):
             if rows or columns:
-                near += np.abs(_shifted(ranges, rows, columns) - ranges) <= step
-    return np.isfinite(ranges) & (near < support)
+                other = _shifted(ranges, rows, columns)
+                near += np.abs(other - ranges) <= step
+                present += np.isfinite(other)
+    # of the neighbours there are: a thinned frame has fewer of them, none flying
+    window = (2 * _FLYING_WINDOW + 1) ** 2 - 1
+    return np.isfinite(ranges) & (near * window < support * np.maximum(present, 1))
 
 
 def bilateral_ranges(ranges: np.ndarray, spatial_px: float, range_sigma: float) -> np.ndarray:
@@ -252,7 +265,8 @@ def clean_depth(cloud: PointCloud, config: DepthCleanupConfig = DepthCleanupConf
         The cloud keeps its frame, pixels and viewpoint; normals it carried are kept.
     """
     image = RangeImage.of(cloud)
-    noise = None if image is None else estimate_depth_noise(image.ranges)
+    noise = None if image is None or image.fill < MIN_FILL else estimate_depth_noise(
+        image.ranges)
     if noise is None:
         return CleanedDepth(cloud, None)
     ranges = image.ranges
