@@ -234,6 +234,17 @@ def _read_records(path: str) -> list[dict]:
     return records
 
 
+def _drop_cut_line(path: str) -> None:
+    """Cut ``path`` back to its last whole line: a run killed while writing its record leaves
+    a line without its newline, and the next record appended to it would be lost with it."""
+    if not os.path.exists(path):
+        return
+    with open(path, 'rb+') as lines:
+        text = lines.read()
+        if text and not text.endswith(b'\n'):
+            lines.truncate(text.rfind(b'\n') + 1)
+
+
 def _run_all(tasks, backend, out, tick) -> None:
     """Run tasks on the backend (:mod:`.backends`) and append each record as it is done."""
     for record in backend.imap_unordered(run_task, tasks):
@@ -283,6 +294,7 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
     view = None if view is None else tuple(float(angle) for angle in view)
     os.makedirs(out_dir, exist_ok=True)
     path = os.path.join(out_dir, 'runs.jsonl')
+    _drop_cut_line(path)
     records = _read_records(path)
     if fuse < 1 or (fuse > 1 and not (partial and table)):
         raise ValueError('--fuse merges views of a partial scan on a table: add --partial '

@@ -18,8 +18,11 @@ def test_evaluate_writes_tables_and_resumes(tmp_path, capsys, manifold):
             '--out', str(out), '--max-rounds', '10', '--plot']
     assert main(args) == 0
     printed = capsys.readouterr().out
-    assert ('| Object | r | method | #units | Stable % | Rounds | Time/Round | Held % | Held, DexGraspBench % | prepare |'
-            in printed)
+    header = next(line for line in printed.splitlines() if line.startswith('| Object |'))
+    columns = [cell.strip() for cell in header.strip('|').split('|')]
+    assert columns[:8] == ['Object', 'r', 'method', '#units', 'Stable %', 'Rounds',
+                           'Time/Round', 'Held %']
+    assert {'Held, DexGraspBench %', 'prepare'} <= set(columns)
     records = [json.loads(line) for line in (out / 'runs.jsonl').read_text().splitlines()]
     assert len(records) == 6
     assert {r['method'] for r in records} == {'hfts', 'flat', 'random'}
@@ -57,6 +60,14 @@ def test_evaluate_writes_tables_and_resumes(tmp_path, capsys, manifold):
     assert main(args[:-1] + ['--partial', '--view', '90,30']) == 2
     assert 'choose another --out' in capsys.readouterr().err
     assert len((out / 'runs.jsonl').read_text().splitlines()) == 6
+
+    # A run killed while writing its record leaves half a line: the rerun runs it again and
+    # appends whole lines, so no other record is lost with it.
+    text = (out / 'runs.jsonl').read_text()
+    (out / 'runs.jsonl').write_text(text[:len(text) - len(text.splitlines()[-1]) // 2 - 1])
+    assert main(args[:-1]) == 0
+    lines = (out / 'runs.jsonl').read_text().splitlines()
+    assert len(lines) == 6 and all(json.loads(line) for line in lines)
 
 
 def test_execution_judges_on_the_true_mesh():
