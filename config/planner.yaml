@@ -97,9 +97,9 @@
     perturbation_samples: 16
     # closings re-aimed by the realised contact error after a failed one; an integer in [0, 20]
     corrections: 4
-    # check (e): nearest a distal link or a contact may come to an edge (0: off); a number in [0, 0.05] m
+    # edges check: nearest a distal link or a contact may come to an edge (0: off); a number in [0, 0.05] m
     edge_margin: 0.002
-    # check (e): normal angle from the contact's that makes an edge; a number in [0, 180] deg
+    # edges check: normal angle from the contact's that makes an edge; a number in [0, 180] deg
     edge_angle_deg: 75.0
     # how far the descent may move the spread from its start sample's; a number in [0, 3.15] rad
     spread_window: 0.5

@@ -21,7 +21,8 @@ import numpy as np
 
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 from fingertip_grasp_ros.core.grasp.disturbance import hull_mass
-from fingertip_grasp_ros.core.grasp.realize import RealizationConfig, Realizer
+from fingertip_grasp_ros.core.grasp.realization_config import RealizationConfig
+from fingertip_grasp_ros.core.grasp.realize import Realizer
 from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
 from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES
 from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand

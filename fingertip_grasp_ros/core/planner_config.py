@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from fingertip_grasp_ros.core.geometry.depth_image import DepthCleanupConfig
-from fingertip_grasp_ros.core.grasp.realize import RealizationConfig
+from fingertip_grasp_ros.core.grasp.realization_config import RealizationConfig
 from fingertip_grasp_ros.core.hand.reachability import ReachabilityConfig
 from fingertip_grasp_ros.core.perception.completion import CompletionConfig
 from fingertip_grasp_ros.core.perception.scene import SceneConfig

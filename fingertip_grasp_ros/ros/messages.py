@@ -19,6 +19,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from fingertip_grasp_ros.core.planner_results import Grasp
 from fingertip_grasp_ros.core.geometry.rigid import tangent_basis
+from fingertip_grasp_ros.core.grasp.disturbance import GRAVITY
 from fingertip_grasp_ros.core.hand.urdf import UrdfModel
 
 _CONTACT_RGBA = (0.9, 0.1, 0.1, 1.0)
@@ -185,10 +186,6 @@ def grasp_message(grasp: Grasp, header: Header, pregrasp_distance: float):
     message.contact_observed = [bool(v) for v in grasp.contact_observed]
     message.unbalanced_wrench = unbalanced_wrench(grasp)
     return message
-
-
-#: Standard gravity (m/s^2), as the planner's equilibrium check weighs the object.
-GRAVITY = 9.81
 
 
 def unbalanced_wrench(grasp: Grasp) -> float:

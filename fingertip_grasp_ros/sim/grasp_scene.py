@@ -45,7 +45,6 @@ from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh
 from fingertip_grasp_ros.core.hand.urdf import default_urdf_path
 from fingertip_grasp_ros.sim.convex_pieces import convex_decomposition
 
-GRAVITY = 9.81
 DRIVE_MODELS = ('independent', 'torque_switch')
 #: Seconds the proximal joint's torque must stay above the breakaway torque for the
 #: TorqueSwitch to let go.

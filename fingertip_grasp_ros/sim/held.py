@@ -28,8 +28,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh
+from fingertip_grasp_ros.core.grasp.disturbance import GRAVITY
 from fingertip_grasp_ros.sim.grasp_scene import (
-    BH8_282_DRIVE, GRAVITY, ContactPhysics, FingerDrive, GraspScene, turned_degrees)
+    BH8_282_DRIVE, ContactPhysics, FingerDrive, GraspScene, turned_degrees)
 
 #: The phases of the test, in order (on a table, a hand in the table fails in phase 'table',
 #: between 'close' and 'release').

@@ -19,6 +19,7 @@ from scipy.spatial.transform import Rotation
 
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh, make_box, sample_surface
+from fingertip_grasp_ros.core.grasp.disturbance import GRAVITY
 from fingertip_grasp_ros.sim.scanner import (
     DEFAULT_VIEW_DIRECTION, DepthCamera, DepthView, FlyingPixels, SensorHoles,
     VirtualDepthSensor, view_direction)
@@ -63,7 +64,7 @@ def resting_pose(mesh: TriangleMesh, settle_seconds: float = 2.0) -> tuple[np.nd
     centre = samples.mean(axis=0)
     client = pybullet.connect(pybullet.DIRECT)
     try:
-        pybullet.setGravity(0, 0, -9.81, physicsClientId=client)
+        pybullet.setGravity(0, 0, -GRAVITY, physicsClientId=client)
         floor = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=client)
         pybullet.createMultiBody(0, floor, physicsClientId=client)
         with quiet_stdout():

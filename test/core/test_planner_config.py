@@ -32,7 +32,7 @@ def test_the_flat_keywords_feed_the_stages():
     assert config.reachability_config() == ReachabilityConfig(samples=500)
     assert READ_ONLY == {'reachability_samples', 'tip_angle_deg', 'tip_reach'}
     # a name public in two stages is one field that feeds both
-    from fingertip_grasp_ros.core.grasp.realize import RealizationConfig
+    from fingertip_grasp_ros.core.grasp.realization_config import RealizationConfig
     assert config.stage(RealizationConfig).normal_weight == 0.05
     assert config.stage(SearchConfig).normal_weight == 0.05
     with pytest.raises(ValueError, match='friction'):

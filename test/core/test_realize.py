@@ -4,9 +4,10 @@ from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from fingertip_grasp_ros.core.hand.reachability import contact_codes
-from fingertip_grasp_ros.core.grasp.descent import PadDescent, same_pose
+from fingertip_grasp_ros.core.grasp.descent import HandPose, PadDescent, same_pose
 from fingertip_grasp_ros.core.grasp.checks import GraspChecks
-from fingertip_grasp_ros.core.grasp.realize import Realization, RealizationConfig, Realizer
+from fingertip_grasp_ros.core.grasp.realization_config import RealizationConfig
+from fingertip_grasp_ros.core.grasp.realize import Realization, Realizer, Start
 from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.scanner import scan_object
@@ -27,13 +28,13 @@ def test_contact_correction_re_aims_by_the_error_and_halves_a_step_that_misses()
     targets = np.array([[0.0, 0.0, 0.0], [0.0, 0.05, 0.0], [0.1, 0.0, 0.0]])
     aimed, started = [], []
 
-    def descent(contacts, normals, offset_hand, rotation, actuated, frames, offset=None,
-                spread_centre=None):
-        started.append(offset_hand)
-        return (np.zeros((3, 3)) if offset is None else offset.copy()), None, actuated
+    def descent(contacts, normals, hand, frames, offset=None, spread_centre=None):
+        started.append(hand.position)
+        return HandPose(np.zeros((3, 3)) if offset is None else offset.copy(), None,
+                        hand.actuated)
 
     def closing(contacts, normals, start, offset=None, descended=None):
-        offset = descended[0]
+        offset = descended.position
         aimed.append(offset.copy())
         landed = contacts + offset + [0.02, 0.0, 0.0]
         if np.linalg.norm(offset[2]) > 0.03:
@@ -44,9 +45,9 @@ def test_contact_correction_re_aims_by_the_error_and_halves_a_step_that_misses()
     realizer.config = RealizationConfig(corrections=2)
     realizer.descent = object.__new__(PadDescent)
     realizer.descent.descend, realizer._attempt = descent, closing
-    start = (np.zeros((3, 3)), None, np.zeros(4), None)
-    first = closing(targets, None, start, descended=start[:3])
-    outcome = realizer._correct(targets, None, start, first, start[:3])
+    start = Start(HandPose(np.zeros((3, 3)), None, np.zeros(4)), None)
+    first = closing(targets, None, start, descended=start.hand)
+    outcome = realizer._correct(targets, None, start, first, start.hand)
     assert outcome.success
     assert_allclose(aimed[-1], np.tile([-0.02, 0.0, 0.0], (3, 1)))
 
@@ -54,19 +55,20 @@ def test_contact_correction_re_aims_by_the_error_and_halves_a_step_that_misses()
     aimed.clear()
     started.clear()
     first = _realization(targets + [0.04, 0.0, 0.0])
-    outcome = realizer._correct(targets, None, start, first, start[:3])
+    outcome = realizer._correct(targets, None, start, first, start.hand)
     assert_allclose(aimed[0][2], [-0.04, 0.0, 0.0])   # tried, finger 3 missed
     assert_allclose(aimed[1][2], [-0.02, 0.0, 0.0])   # half the step
     assert np.all(np.isfinite(outcome.contacts))       # the missing closing is not returned
-    assert started[0] is start[0] and started[1] is start[0]  # the missed one is not a start
+    # the missed one is not a start
+    assert started[0] is start.hand.position and started[1] is start.hand.position
     realizer.config = RealizationConfig(corrections=0)
-    assert realizer._correct(targets, None, start, first, start[:3]) is first
+    assert realizer._correct(targets, None, start, first, start.hand) is first
 
 
-def test_check_e_refuses_a_finger_lying_over_a_box_edge():
-    """Check (e): a pad 1 mm short of the milk box's top edge, its distal link reaching over it,
-    comes within 2 mm of the top face; the same pad in the middle of the side face does not.
-    A contact 1.5 mm from the edge is refused on the cloud alone, with no link near (the
+def test_the_edges_check_refuses_a_finger_lying_over_a_box_edge():
+    """The edges check: a pad 1 mm short of the milk box's top edge, its distal link reaching
+    over it, comes within 2 mm of the top face; the same pad in the middle of the side face
+    does not. A contact 1.5 mm from the edge is refused on the cloud alone, with no link near (the
     surface's bevel there has the face's normals). On the true box such a finger touches the
     edge, not the face: the evaluation's failures."""
     from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
@@ -95,6 +97,9 @@ def test_check_e_refuses_a_finger_lying_over_a_box_edge():
         assert finger_1_flagged(0.099)  # the link alone: its contact is mid-face
         near_edge = mid_face + [0.0, 0.0, 0.0985]
         assert finger_1_flagged(1.0, near_edge)  # the hand a metre away: the contact alone
+        verdict = checks.verdict(near_edge, outward)  # the checks before it pass
+        assert (verdict.passed, verdict.failed, verdict.quality) == (False, 'edges', 0.0)
+        assert verdict.reason.startswith('edges: finger 1 ') and np.isnan(verdict.unbalanced)
         assert not finger_1_flagged(1.0, mid_face)
         checks.config = RealizationConfig(edge_margin=0.0)
         assert not finger_1_flagged(0.099, near_edge)  # the check turned off
@@ -139,7 +144,7 @@ def test_descent_keeps_the_spread_near_its_start_so_the_thumb_still_faces_its_co
                                                 manifold.contact_positions[sample],
                                                 manifold.contact_normals[sample])
             position, rotation, actuated = realizer.descent.descend(
-                contacts, normals, position, rotation, start, (points, directions))
+                contacts, normals, HandPose(position, rotation, start), (points, directions))
             hand.set_pose(position, rotation.as_quat())
             hand.set_configuration(actuated[0], actuated[1:])
             _, thumb_pad = hand.link_frame('f3_pad_link', in_hand_frame=False)

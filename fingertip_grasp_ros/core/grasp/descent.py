@@ -17,6 +17,8 @@ where a pybullet hand was left).
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from scipy.optimize import least_squares
 from scipy.spatial.transform import Rotation
@@ -33,12 +35,29 @@ from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
 DESCENT_TOLERANCE = 1e-4
 
 
-def same_pose(first, second, metres=4e-3, radians=4e-2) -> bool:
-    """Whether two descents' ``(position, rotation, actuated)`` are the same hand to within
-    ``metres`` and ``radians``."""
-    return bool(np.max(np.abs(first[0] - second[0])) < metres
-                and (first[1].inv() * second[1]).magnitude() < radians
-                and np.max(np.abs(first[2] - second[2])) < radians)
+class HandPose(NamedTuple):
+    """A hand placed for a grasp, in the object (cloud) frame.
+
+    Attributes
+    ----------
+    position : ndarray, shape (3,)
+        Palm frame origin, metres.
+    rotation : scipy.spatial.transform.Rotation
+        Palm frame orientation.
+    actuated : ndarray, shape (4,)
+        Spread and the three proximal flexions, radians.
+    """
+
+    position: np.ndarray
+    rotation: Rotation
+    actuated: np.ndarray
+
+
+def same_pose(first: HandPose, second: HandPose, metres=4e-3, radians=4e-2) -> bool:
+    """Whether two hands are the same to within ``metres`` and ``radians``."""
+    return bool(np.max(np.abs(first.position - second.position)) < metres
+                and (first.rotation.inv() * second.rotation).magnitude() < radians
+                and np.max(np.abs(first.actuated - second.actuated)) < radians)
 
 
 class PadDescent:
@@ -67,10 +86,10 @@ class PadDescent:
                                              pad_normals[None], self.config.normal_weight)
         return translations[0], Rotation.from_matrix(rotations[0])
 
-    def descend(self, contacts, normals, position, rotation: Rotation, actuated,
-                contact_frames=None, offset=None, spread_centre=None):
+    def descend(self, contacts, normals, hand: HandPose, contact_frames=None, offset=None,
+                spread_centre=None) -> HandPose:
         """Least squares on (palm translation, palm rotation vector, spread, 3 flexions) with
-        the analytic Jacobian; returns the improved ``(position, rotation, actuated)``.
+        the analytic Jacobian, from ``hand``; returns the improved hand.
 
         ``contact_frames`` are the touching points and normals (3, 3) each in the pad links'
         frames (:meth:`ReachabilityConfig.contact_frames_in_pads`; the pads by default). The
@@ -81,6 +100,7 @@ class PadDescent:
         applied in numpy: an analytic Jacobian instead of finite differences through pybullet's
         forward kinematics.
         """
+        position, rotation, actuated = hand
         w = self.config.normal_weight
         lower = np.r_[[-np.inf] * 6, SPREAD_LIMITS[0], [PROXIMAL_LIMITS[0]] * 3]
         upper = np.r_[[np.inf] * 6, SPREAD_LIMITS[1],
@@ -130,7 +150,7 @@ class PadDescent:
                                  ftol=DESCENT_TOLERANCE, xtol=DESCENT_TOLERANCE,
                                  x_scale=np.r_[[0.01] * 3, [0.1] * 3, [0.1] * 4])
         x = solution.x
-        return position + x[:3], Rotation.from_rotvec(x[3:6]) * rotation, x[6:]
+        return HandPose(position + x[:3], Rotation.from_rotvec(x[3:6]) * rotation, x[6:])
 
     def squeeze_depths(self, contacts, normals) -> np.ndarray:
         """``squeeze``, capped by ``squeeze_share`` of the thickness behind each contact; the

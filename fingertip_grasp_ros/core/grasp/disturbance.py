@@ -23,6 +23,8 @@ import numpy as np
 from fingertip_grasp_ros.core.grasp.equilibrium import (
     BH8_282_STALL_TORQUES, barrett_contact_jacobians, quasistatic_equilibrium)
 
+#: Standard gravity (m/s^2): an object's weight is its mass times this.
+GRAVITY = 9.81
 #: The six load directions, +x, -x, +y, -y, +z, -z (object frame).
 DIRECTIONS = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0], [0, 0, 1.0],
                        [0, 0, -1.0]])
@@ -127,7 +129,7 @@ def disturbance_resistance(positions, outward_normals, jacobians, joint_limits, 
 
 def barrett_disturbance_resistance(contacts, outward_normals, joint_positions, palm_position,
                                    palm_quat_xyzw, centre, friction: float, mass: float, *,
-                                   friction_share: float = 0.5, acceleration: float = 9.81,
+                                   friction_share: float = 0.5, acceleration: float = GRAVITY,
                                    joint_limits: dict | None = None, cone_edges: int = 8,
                                    torque_scale: float | None = None, tolerance: float = 0.01,
                                    kinematics=None) -> DisturbanceResistance:
