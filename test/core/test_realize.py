@@ -99,7 +99,7 @@ def test_the_edges_check_refuses_a_finger_lying_over_a_box_edge():
         assert finger_1_flagged(1.0, near_edge)  # the hand a metre away: the contact alone
         verdict = checks.verdict(near_edge, outward)  # the checks before it pass
         assert (verdict.passed, verdict.failed, verdict.quality) == (False, 'edges', 0.0)
-        assert verdict.reason.startswith('edges: finger 1 ') and np.isnan(verdict.unbalanced)
+        assert verdict.reason.startswith('edges: finger 1') and np.isnan(verdict.unbalanced)
         assert not finger_1_flagged(1.0, mid_face)
         checks.config = RealizationConfig(edge_margin=0.0)
         assert not finger_1_flagged(0.099, near_edge)  # the check turned off
