@@ -137,8 +137,8 @@
     plan_timeout: 20.0
     # clouds with more points (height x width) are rejected unread; an integer in [1, 5e+07]
     max_points: 2000000
-    # clouds older than this (by header stamp, node clock) are rejected; 0: off; a number in [0, 1e+06] s
-    max_cloud_age: 0.0
+    # clouds older (or further in the future) than this by header stamp and the node's clock are refused, STALE_CLOUD naming their age; 0: off; a number in [0, 1e+06] s
+    max_cloud_age: 5.0
     # seed of the planner's random generator, with the cloud's digest; -1: fresh entropy per plan; an integer in [-1, 2.14748e+09]
     seed: -1
     # frame the grasps are published and answered in (empty: the cloud's own), at the cloud's stamp from /tf; a frame id (no leading '/'), or '' for none

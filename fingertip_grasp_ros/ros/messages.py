@@ -2,13 +2,13 @@
 typed ``fingertip_grasp_interfaces/Grasp``.
 
 Everything is stamped with the cloud's header and expressed in the header's frame: the
-cloud's, or another one the grasp was moved into with :func:`transformed_grasp`. Nothing
+cloud's, or another one the grasp was moved into with
+:func:`~fingertip_grasp_ros.ros.grasp_frames.transformed_grasp`. Nothing
 non-finite is ever written: :func:`check_finite_grasp` refuses a grasp that would need it.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -18,6 +18,8 @@ from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fingertip_grasp_ros.core.planner_results import Grasp
+from fingertip_grasp_ros.ros.grasp_frames import (  # noqa: F401 - re-exported
+    check_finite_grasp, transformed_grasp)
 from fingertip_grasp_ros.core.geometry.rigid import tangent_basis
 from fingertip_grasp_ros.core.grasp.disturbance import GRAVITY
 from fingertip_grasp_ros.core.hand.urdf import UrdfModel
@@ -25,16 +27,12 @@ from fingertip_grasp_ros.core.hand.urdf import UrdfModel
 _CONTACT_RGBA = (0.9, 0.1, 0.1, 1.0)
 _CONE_RGBA = (0.95, 0.6, 0.1, 0.35)
 _HAND_RGBA = (0.35, 0.35, 0.4, 0.6)
-
-
-def check_finite_grasp(grasp: Grasp) -> None:
-    """Raise ValueError when a grasp has a non-finite pose, joint or contact value."""
-    for name in ('joint_positions', 'preshape_positions', 'position', 'quat_xyzw', 'contacts',
-                 'contact_normals'):
-        if not np.all(np.isfinite(getattr(grasp, name))):
-            raise ValueError(f'grasp has non-finite {name}')
-    if not abs(np.linalg.norm(grasp.quat_xyzw) - 1.0) < 1e-6:
-        raise ValueError('grasp orientation is not a unit quaternion')
+#: Fingertip units are told apart by 20 colours (matplotlib's "tab20", written out).
+_UNIT_PALETTE = tuple(
+    tuple(int(code[i:i + 2], 16) / 255 for i in (0, 2, 4)) + (1.0,) for code in (
+        '1f77b4', 'aec7e8', 'ff7f0e', 'ffbb78', '2ca02c', '98df8a', 'd62728', 'ff9896',
+        '9467bd', 'c5b0d5', '8c564b', 'c49c94', 'e377c2', 'f7b6d2', '7f7f7f', 'c7c7c7',
+        'bcbd22', 'dbdb8d', '17becf', '9edae5'))
 
 
 def _pose(position, quat_xyzw) -> Pose:
@@ -125,12 +123,11 @@ def grasp_markers(grasp: Grasp, header: Header, friction: float, hand: UrdfModel
     add('friction_cones', Marker.TRIANGLE_LIST, scale=Vector3(x=1.0, y=1.0, z=1.0),
         color=_colour(_CONE_RGBA), points=[_point(p) for p in cones])
     if unit_positions is not None and len(unit_positions):
-        import matplotlib
-        palette = matplotlib.colormaps['tab20']
         labels = np.zeros(len(unit_positions), int) if unit_labels is None else unit_labels
         add('fingertip_units', Marker.POINTS, scale=Vector3(x=0.003, y=0.003, z=0.0),
             color=_colour((1, 1, 1, 1)), points=[_point(p) for p in unit_positions],
-            colors=[_colour(palette(int(label) % 20)) for label in labels])
+            colors=[_colour(_UNIT_PALETTE[int(label) % len(_UNIT_PALETTE)])
+                    for label in labels])
     for link, kind, dimensions, position, quat in hand_geometry:
         if kind == 'box':
             size = Vector3(x=float(dimensions[0]), y=float(dimensions[1]),
@@ -147,17 +144,6 @@ def grasp_markers(grasp: Grasp, header: Header, friction: float, hand: UrdfModel
         marker.pose = _pose(position, quat)
         marker.text = link
     return MarkerArray(markers=markers)
-
-
-def transformed_grasp(grasp: Grasp, transform, frame_id: str) -> Grasp:
-    """``grasp`` in ``frame_id``; ``transform`` (a RigidTransform) maps its frame to it."""
-    rotation = np.asarray(transform.rotation)
-    quat = (Rotation.from_matrix(rotation) * Rotation.from_quat(grasp.quat_xyzw)).as_quat()
-    return replace(grasp, position=transform.apply(grasp.position),
-                   quat_xyzw=quat / np.linalg.norm(quat),
-                   contacts=transform.apply(grasp.contacts),
-                   contact_normals=np.asarray(grasp.contact_normals) @ rotation.T,
-                   target_contacts=transform.apply(grasp.target_contacts), frame_id=frame_id)
 
 
 def pregrasp_position(grasp: Grasp, distance: float) -> np.ndarray:

@@ -15,7 +15,7 @@ import numbers
 from dataclasses import dataclass, fields, replace
 
 from rcl_interfaces.msg import (
-    FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType)
+    FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType, SetParametersResult)
 from rclpy.parameter import Parameter
 
 from fingertip_grasp_ros.core.planner_config import READ_ONLY, PlannerConfig
@@ -72,8 +72,9 @@ NODE_PARAMETERS = (
                   'seconds a plan may take before it stops with a timeout'),
     NodeParameter('max_points', 2_000_000, Range(1, 50_000_000, integer=True),
                   'clouds with more points (height x width) are rejected unread'),
-    NodeParameter('max_cloud_age', 0.0, Range(0, 1e6, unit='s'),
-                  'clouds older than this (by header stamp, node clock) are rejected; 0: off'),
+    NodeParameter('max_cloud_age', 5.0, Range(0, 1e6, unit='s'),
+                  'clouds older (or further in the future) than this by header stamp and the '
+                  'node\'s clock are refused, STALE_CLOUD naming their age; 0: off'),
     NodeParameter('seed', -1, Range(-1, 2 ** 31 - 1, integer=True),
                   'seed of the planner\'s random generator, with the cloud\'s digest; -1: '
                   'fresh entropy per plan'),
@@ -248,3 +249,75 @@ def parameters_yaml() -> str:
         lines += [f'    # {descriptor.description}{read_only}',
                   f'    {name}: {_in_yaml(default)}']
     return '\n'.join(lines) + '\n'
+
+
+def setting_value(default, value):
+    """A node parameter's value as the node keeps it: a tuple of floats for a tuple, else the
+    type of ``default``."""
+    if isinstance(default, tuple):
+        return tuple(float(v) for v in value)
+    return type(default)(value)
+
+
+class ParameterBinding:
+    """Every planner and node parameter declared on ``node``, validated and kept current.
+
+    Declares the parameters (command-line and parameter-file integers for doubles accepted),
+    checks a batch of changes together (one bad value refuses them all, with the reason) and
+    calls ``on_change(config, settings)`` after a batch is applied. ``config`` is the
+    :class:`PlannerConfig`, ``settings`` a dict of the node parameters (:data:`NODE_PARAMETERS`).
+
+    Raises
+    ------
+    ValueError
+        From the constructor, when a value given at start-up is invalid.
+    """
+
+    def __init__(self, node, on_change=None):
+        # ROS reads "-p friction:=1" (and "[0, 0, 1]") as integers; a double parameter takes
+        # them as doubles. rclpy keeps command-line and parameter-file values here.
+        overrides = getattr(node, '_parameter_overrides', None)
+        self._node = node
+        self._defaults = {}
+        for name, default, descriptor in parameter_declarations():
+            if isinstance(overrides, dict) and name in overrides:
+                overrides[name] = coerce_parameter(default, overrides[name])
+            node.declare_parameter(name, default, descriptor)
+            self._defaults[name] = default
+        self.config = validated_config(PlannerConfig(), {
+            item.name: node.get_parameter(item.name).value for item in fields(PlannerConfig)})
+        self.settings = {}
+        for parameter in NODE_PARAMETERS:
+            value = coerce_parameter(parameter.default, node.get_parameter(parameter.name)).value
+            validate_node_parameter(parameter.name, value)
+            self.settings[parameter.name] = setting_value(parameter.default, value)
+        self._on_change = on_change
+        node.add_pre_set_parameters_callback(self._coerce)
+        node.add_on_set_parameters_callback(self._validate)
+        node.add_post_set_parameters_callback(self._apply)
+
+    def _coerce(self, parameters: list) -> list:
+        return [coerce_parameter(self._defaults[p.name], p) if p.name in self._defaults else p
+                for p in parameters]
+
+    def _validate(self, parameters: list) -> SetParametersResult:
+        """The parameters of one call together: one bad value refuses them all."""
+        changes = {p.name: p.value for p in parameters}
+        try:
+            validated_config(self.config, changes)
+            for name, value in changes.items():
+                validate_node_parameter(name, value)
+        except (ValueError, TypeError) as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def _apply(self, parameters: list) -> None:
+        changes = {p.name: p.value for p in parameters}
+        config = validated_config(self.config, changes)
+        settings = dict(self.settings)
+        for name, value in changes.items():
+            if name in settings:
+                settings[name] = setting_value(self._defaults[name], value)
+        self.config, self.settings = config, settings
+        if self._on_change is not None:
+            self._on_change(config, dict(settings))

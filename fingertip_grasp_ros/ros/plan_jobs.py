@@ -4,8 +4,12 @@ A *job* is one plan of one cloud (or of the fusion of the newest clouds), identi
 key: the clouds' identities (frame, stamp, a digest of their bytes) and the settings the plan
 depends on. Every request and every automatic plan goes through a job, and a job is planned
 once: a request for a cloud whose job is queued, running or done waits for that job or takes
-its answer (:class:`JobBoard`). Nothing here blocks or touches the executor; the node
-completes each waiter's rclpy Future and wakes its executor.
+its answer (:class:`JobBoard`).
+
+Requests first: a request never waits behind an automatic plan. It shares the automatic plan
+when that plan is of the very cloud (and settings) it asks for; otherwise the running
+automatic plan is cancelled (it stops inside its round) and planned again, on the newest
+cloud, once no request is left. Nothing here blocks or touches the executor.
 """
 from __future__ import annotations
 
@@ -14,11 +18,13 @@ import math
 import threading
 import time
 from collections import OrderedDict, deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 from fingertip_grasp_interfaces.srv import PlanGrasp
 
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.core.planner_results import PlanResult
 from fingertip_grasp_ros.ros.stamps import stamp_ns, stamp_text  # noqa: F401 - re-exported
 
@@ -45,6 +51,12 @@ KEPT_JOBS = 16
 
 def reason_name(code: int) -> str:
     return REASON_NAMES[code] if 0 <= code < len(REASON_NAMES) else f'REASON_{code}'
+
+
+def planner_key(config: PlannerConfig) -> PlannerConfig:
+    """What a GraspPlanner must be rebuilt for, and a plan's key holds (grasp_count is read
+    per plan)."""
+    return replace(config, grasp_count=1)
 
 
 def cloud_key(message) -> tuple:
@@ -96,8 +108,10 @@ class Reply:
     success: bool
     reason: int
     message: str
-    header: object                  # std_msgs/Header of the cloud, or an empty one
-    grasps: list = field(default_factory=list)  # fingertip_grasp_interfaces/Grasp
+    header: object                  # std_msgs/Header of the cloud, or None for no cloud
+    grasps: list = field(default_factory=list)  # core Grasps, in ``frame``
+    frame: str = ''                 # the frame the grasps are answered in
+    pregrasp_distance: float = 0.0  # metres the pregrasp pose stands back (the parameter)
 
 
 @dataclass
@@ -113,6 +127,17 @@ class Answer:
     times: dict = field(default_factory=dict)
 
 
+class Publication(NamedTuple):
+    """A successful plan, moved into the frame it is published in."""
+
+    cloud_header: object            # the planned cloud's header (its frame and stamp)
+    frame: str                      # the frame of every value below
+    grasps: list                    # core Grasps, best first
+    unit_positions: object          # ndarray (N, 3): fingertip unit centres
+    unit_cells: object              # ndarray (N,): their cells at the coarsest level
+    friction: float
+
+
 class Waiter:
     """One request waiting for its answer: the rclpy Future it awaits, and what it asked."""
 
@@ -122,6 +147,7 @@ class Waiter:
         self.target_frame = str(target_frame)
         self.feedback = feedback    # feedback(stage, rounds, best_quality), or None
         self.job: PlanJob | None = None
+        self.cancelled = False      # withdrawn before it reached a job: answered CANCELLED
         self._lock = threading.Lock()
 
     def complete(self, reply: Reply) -> bool:
@@ -147,6 +173,7 @@ class PlanJob:
     answer: Answer | None = None
     created: float = field(default_factory=time.monotonic)
     progress: tuple = ('', 0, math.nan)
+    preempted: bool = False         # an automatic plan cancelled for a request
 
     @property
     def header(self):
@@ -188,6 +215,11 @@ class JobBoard:
             self.queue.append(job)
         if job.state == 'queued':
             job.grasp_count = max(job.grasp_count, grasp_count)
+        running = self.running
+        if running is not None and running is not job and running.auto and \
+                not running.waiters and not running.cancel.is_set():
+            running.preempted = True  # a request never waits behind an automatic plan
+            running.cancel.set()
         return job
 
     def automatic_plan(self, key: tuple, views: list, grasp_count: int) -> tuple[bool, bool]:
@@ -212,11 +244,15 @@ class JobBoard:
         return job
 
     def finish(self, job: PlanJob, answer: Answer) -> list:
-        """Record ``job``'s answer; returns its waiters (to be answered)."""
+        """Record ``job``'s answer; returns its waiters (to be answered). A preempted automatic
+        plan becomes the automatic plan again unless a newer cloud took its place."""
         job.answer, job.state = answer, 'done'
         if self.running is job:
             self.running = None
         waiters, job.waiters = job.waiters, []
+        if job.preempted and not waiters and self.automatic is None and \
+                answer.reason == CANCELLED and self.find(job.key) is None:
+            self.automatic = PlanJob(job.key, job.views, job.grasp_count, auto=True)
         # Only the headers are needed any more, not the clouds' points.
         job.views = [CloudItem(item.header, item.key) for item in job.views]
         if answer.reason not in NOT_KEPT:
@@ -230,7 +266,10 @@ class JobBoard:
         """Take a cancelled request off its job; a job nobody else waits for is dropped (queued)
         or cancelled (running). False when the request no longer waits."""
         job = waiter.job
-        if job is None or waiter not in job.waiters:
+        if job is None:  # not yet on a job: it is answered CANCELLED when it would be
+            waiter.cancelled = True
+            return True
+        if waiter not in job.waiters:
             return False
         job.waiters.remove(waiter)
         if not job.waiters and not job.auto:

@@ -8,11 +8,15 @@ system's in a ROS workspace), so the type hash matches every other tf2 node's.
 
 A callback never raises into the executor: a transform the buffer refuses (NaN, a zero
 quaternion, an empty or equal frame id, a loop) is skipped with one throttled warning, and the
-message's other transforms are still used. When ROS time jumps backwards (a bag played again
+message's other transforms are still used. :meth:`TransformListener.wait_lookup` waits for a
+transform on a condition the callbacks signal, never by polling. When ROS time jumps backwards (a bag played again
 with ``--clock``) the buffer is cleared, as tf2_ros's Buffer does, since every new sample would
 otherwise be older than the kept history.
 """
 from __future__ import annotations
+
+import threading
+import time
 
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.clock import JumpThreshold, TimeJump
@@ -21,7 +25,8 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from tf2_msgs.msg import TFMessage
 
-from fingertip_grasp_ros.core.geometry.transform_buffer import TransformBuffer
+from fingertip_grasp_ros.core.geometry.transform_buffer import (
+    ExtrapolationPastError, RigidTransform, TransformBuffer, TransformError)
 from fingertip_grasp_ros.ros.stamps import stamp_ns
 
 #: QoS of tf2_ros's listener on /tf.
@@ -63,6 +68,7 @@ class TransformListener:
         self.received = 0
         self.rejected = 0
         self._node = node
+        self._arrived = threading.Condition()  # notified when transforms were added
         group = callback_group if callback_group is not None else ReentrantCallbackGroup()
         self._subscriptions = [
             node.create_subscription(TFMessage, '/tf', self._on_tf, TF_QOS,
@@ -88,6 +94,45 @@ class TransformListener:
         if self._jump_handle is not None:
             self._jump_handle.unregister()
             self._jump_handle = None
+
+    def wait_lookup(self, target_frame: str, source_frame: str, stamp_ns=None,
+                    timeout: float = 0.0, give_up=None) -> RigidTransform:
+        """The buffer's lookup, waiting up to ``timeout`` seconds for /tf to bring what it
+        needs.
+
+        The wait sleeps until a message adds transforms (or :meth:`wake` is called) and then
+        tries again. A stamp older than the history kept fails at once: waiting cannot bring
+        it back.
+
+        Parameters
+        ----------
+        stamp_ns : int or None
+            ROS time, nanoseconds; None for the latest.
+        give_up : callable, optional
+            ``give_up()`` true ends the wait early (checked whenever the wait wakes).
+
+        Raises
+        ------
+        TransformError
+            The last lookup's error when the wait ends without the transform.
+        """
+        deadline = time.monotonic() + max(0.0, float(timeout))
+        with self._arrived:
+            while True:
+                try:
+                    return self.buffer.lookup(target_frame, source_frame, stamp_ns)
+                except ExtrapolationPastError:
+                    raise
+                except TransformError:
+                    remaining = deadline - time.monotonic()
+                    if remaining <= 0 or (give_up is not None and give_up()):
+                        raise
+                    self._arrived.wait(remaining)
+
+    def wake(self) -> None:
+        """Wake every :meth:`wait_lookup`, which then checks its ``give_up``."""
+        with self._arrived:
+            self._arrived.notify_all()
 
     def _on_tf(self, message: TFMessage) -> None:
         self._add(message, static=False)
@@ -122,6 +167,7 @@ class TransformListener:
                 self._warn(f'{topic}: transform {transform.header.frame_id!r} -> '
                            f'{transform.child_frame_id!r} skipped: its stamp is older than '
                            f'the {self.buffer.cache_ns / 1e9:g} s of history kept')
+        self.wake()
 
     def _on_time_jump(self, jump: TimeJump) -> None:
         try:

@@ -20,9 +20,11 @@ from node_helpers import wait_for
 #: Planner settings for the partial bunny view: with mu = 1 (rubber pads) its grasps take 2-7
 #: rounds, with mu = 0.5 2-25 (a single view offers few opposing normals; README, "Partial
 #: views"), so tests stay quick and far from their limits.
+# max_cloud_age off: the tests' clouds carry made-up stamps (sec=10, 100, ...).
 PARTIAL_VIEW_PARAMETERS = [Parameter('friction', value=1.0), Parameter('max_rounds', value=80),
                            Parameter('time_budget', value=60.0),
-                           Parameter('plan_timeout', value=90.0), Parameter('seed', value=4)]
+                           Parameter('plan_timeout', value=90.0), Parameter('seed', value=4),
+                           Parameter('max_cloud_age', value=0.0)]
 
 
 def call(client, timeout=120.0):

@@ -131,7 +131,7 @@ def test_a_signal_answers_a_request_waiting_behind_an_automatic_plan(manifold, r
     # No grasp passes Q > 0.99: the automatic plan would run for its whole plan_timeout.
     process = start_node('-p', 'auto_plan:=true', '-p', 'min_quality:=0.99',
                          '-p', 'max_rounds:=10000', '-p', 'time_budget:=600.0',
-                         '-p', 'plan_timeout:=60.0')
+                         '-p', 'plan_timeout:=60.0', '-p', 'max_cloud_age:=0.0')
     try:
         client = spin(rclpy.create_node('test_waiting_caller', context=ros_context))
         publisher = client.create_publisher(PointCloud2, 'points', qos_profile_sensor_data)
