@@ -190,3 +190,34 @@ def test_transforms_from_another_process(listener):
         if process.poll() is None:
             process.kill()
             process.wait()
+
+
+def test_a_lookup_waits_for_the_transform_to_arrive_and_a_wake_can_end_the_wait(
+        ros_context, spin, listener):
+    import threading
+    broadcaster = spin(rclpy.create_node('tf_wait_broadcaster', context=ros_context))
+    publisher = broadcaster.create_publisher(TFMessage, '/tf', TF_QOS)
+    assert wait_for(lambda: publisher.get_subscription_count() > 0)
+    found, failed = [], []
+
+    def look_up():
+        try:
+            found.append(listener.wait_lookup('world', 'camera', 5 * S, timeout=60.0))
+        except Exception as error:  # noqa: BLE001 - the test reports it
+            failed.append(error)
+    waiting = threading.Thread(target=look_up)
+    waiting.start()
+    publisher.publish(TFMessage(transforms=[transform('world', 'camera', 5 * S, (1, 2, 3))]))
+    waiting.join(60.0)
+    assert not failed and found, failed
+    assert_allclose(found[0].translation, (1, 2, 3))
+    # Given up on: a wake ends a long wait at once, with the lookup's error.
+    stop = threading.Event()
+    waiting = threading.Thread(target=lambda: failed.append(pytest.raises(
+        UnknownFrameError, listener.wait_lookup, 'world', 'nowhere', None, 600.0,
+        stop.is_set)))
+    waiting.start()
+    stop.set()
+    listener.wake()
+    waiting.join(60.0)
+    assert not waiting.is_alive() and len(failed) == 1
