@@ -18,8 +18,8 @@ from fingertip_grasp_ros.tools.config_cli import add_config_commands
 from fingertip_grasp_ros.tools.planner_options import add_planner_arguments, planner_config
 from fingertip_grasp_ros.tools.replay_cli import add_replay_command
 from fingertip_grasp_ros.tools.sources import (
-    add_noise_argument, add_source_arguments, add_view_argument, describe_view,
-    load_source, noise_of)
+    add_noise_argument, add_source_arguments, add_up_argument, add_view_argument,
+    describe_view, load_source, noise_of)
 
 
 #: The exit status after Ctrl-C (128 + SIGINT).
@@ -178,7 +178,8 @@ def _command_evaluate(args) -> int:
                   friction=args.friction, max_rounds=args.max_rounds,
                   time_budget=args.time_budget, table=args.table, fuse=args.fuse,
                   completion=args.completion, protocol=args.protocol,
-                  physics=args.physics, settings=_settings(args.set))
+                  physics=args.physics, settings=_settings(args.set),
+                  segmented=args.segmented, up=args.up)
     if len(levels) * len(shares) > 1:  # one evaluation per level, one table of them all
         return noise_sweep.print_sweep(objects, radii, args.runs, args.out, levels, shares,
                                        common)
@@ -282,6 +283,11 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument('--table', action='store_true',
                             help='each object stands on a table the camera sees too; '
                                  'execution and the hold test run with the table')
+    evaluation.add_argument('--segmented', action='store_true',
+                            help='plan on the table frame\'s object pixels only (camera frame, '
+                                 'no table), as a perception pipeline\'s cluster; the hold test '
+                                 'keeps the table')
+    add_up_argument(evaluation, truth=True)
     evaluation.add_argument('--fuse', type=int, default=1, metavar='K',
                             help='with --partial --table: merge K views evenly round the object')
     add_view_argument(evaluation)

@@ -55,6 +55,8 @@ class Task:
     settings: tuple = ()    # other PlannerConfig fields, as (name, value) pairs
     physics: str = 'pybullet'  # the engines of the hold test and protocol (tools/engines.py)
     flying_pixels: float = 0.0  # share of the pixels beside a depth edge that fly (on a table)
+    segmented: bool = False  # only the object's pixels of the table frame (no table)
+    up: object = None  # a segmented view's up: None (estimated), 'truth' or (x, y, z)
 
     @property
     def key(self) -> tuple:
@@ -99,55 +101,6 @@ def _resources(task: Task):
     return _WORKER[('object', task.object, task.table)], _WORKER[key]
 
 
-def _scan(task: Task, mesh, scene):
-    """The cloud the planner sees in this run, and the rigid transform ``(rotation (3, 3),
-    translation (3,))`` from the cloud's frame to the true mesh's. A noise-free scan is the
-    same every run (so the planner's cache holds); a noisy one is fresh each run."""
-    from fingertip_grasp_ros.sim.scanner import scan_object, view_direction
-
-    identity = (np.eye(3), np.zeros(3))
-    key = ('scan', task.object, task.partial, task.view, task.table, task.fuse, task.noise)
-    if task.noise == 0 and key in _WORKER:
-        return _WORKER[key]
-    rng = np.random.default_rng([task.seed, task.run])
-    if scene is None:
-        view = None if task.view is None else view_direction(*task.view)
-        scanned = scan_object(mesh, partial=task.partial, noise_std=task.noise, rng=rng,
-                              view=view), identity
-    else:
-        scanned = _table_scan(task, scene, rng)
-    if task.noise == 0:
-        _WORKER[key] = scanned
-    return scanned
-
-
-def _table_scan(task: Task, scene, rng):
-    """A tabletop scan: one frame in the camera's optical frame (as a robot gets it), or
-    ``task.fuse`` frames evenly round the object (or eight) merged in the table's frame, each with
-    normals estimated towards its own camera."""
-    from fingertip_grasp_ros.core.geometry.cloud import PointCloud
-    from fingertip_grasp_ros.core.perception.fusion import fuse_views
-    from fingertip_grasp_ros.sim import tabletop
-
-    azimuth, elevation = task.view if task.view is not None else (
-        tabletop.DEFAULT_AZIMUTH_DEG, tabletop.DEFAULT_ELEVATION_DEG)
-    flying = tabletop.FlyingPixels(task.flying_pixels) if task.flying_pixels else None
-    if task.partial and task.fuse == 1:
-        frame = scene.view(azimuth, elevation, task.noise, rng, flying)
-        return frame.optical_cloud(), frame.camera_pose
-    # fused views evenly round the object: two are the first and the one the planner asks for
-    # when one view is not enough (the camera turned half way round)
-    azimuths = [azimuth + 360.0 * k / (task.fuse if task.partial else 8)
-                for k in range(task.fuse if task.partial else 8)]
-    views = []
-    for view_azimuth in azimuths:
-        frame = scene.view(view_azimuth, elevation, task.noise, rng, flying).view.cloud(
-            tabletop.TABLE_FRAME)
-        views.append(PointCloud(frame.points, viewpoint=frame.viewpoint,
-                                frame_id=frame.frame_id))
-    return fuse_views(views), (np.eye(3), np.zeros(3))
-
-
 def _in_frame(grasp, to_world):
     """The grasp's palm pose and contacts moved into the true mesh's frame."""
     from scipy.spatial.transform import Rotation
@@ -165,9 +118,10 @@ def run_task(task: Task) -> dict:
     from fingertip_grasp_ros.sim.grasp_scene import ContactPhysics
     from fingertip_grasp_ros.sim.held import held_test
     from fingertip_grasp_ros.tools.engines import judge_physics
+    from fingertip_grasp_ros.tools.evaluation_scans import scan_for, up_error_deg
 
     (mesh, truth, scene), planner = _resources(task)
-    cloud, to_world = _scan(task, mesh, scene)
+    cloud, to_world = scan_for(task, mesh, scene, _WORKER)
     started = time.perf_counter()
     result = planner.plan(cloud, rng=np.random.default_rng([task.seed, task.run, 1]))
     record = {'object': task.object, 'radius': task.radius_name, 'method': task.method,
@@ -180,7 +134,9 @@ def run_task(task: Task) -> dict:
               'flying_pixels': task.flying_pixels,
               'depth': None if result.depth is None else result.depth.describe(),
               'scene': None if result.scene is None else result.scene.describe(),
-              'hand_in_table': False}
+              'hand_in_table': False, 'segmented': task.segmented,
+              'up_source': None if result.scene is None or result.scene.up is None
+              else result.scene.up.source, 'up_error_deg': up_error_deg(result, to_world)}
     # Preparing a cloud (fingertip space, hierarchy, collision surface) happens once per
     # cloud, not per round: it is its own column, and Time/Round is the rounds' time.
     record['prepare_time'] = result.preparation_time
@@ -267,6 +223,7 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
              view=None, noise=0.0, jobs=1, seed=0, friction=0.5, max_rounds=20,
              time_budget=10.0, table=False, fuse=1, completion='mirror', protocol=False,
              settings=(), backend=None, physics='pybullet', flying_pixels=0.0,
+             segmented=False, up=None,
              progress=lambda done, total: None) -> list[dict]:
     """Run (or resume) the evaluation; returns the summary rows.
 
@@ -274,7 +231,9 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
     views (evenly round the object) of a partial scan; ``completion`` is the planner's ('mirror',
     'none'); ``flying_pixels`` the share of pixels beside a depth edge that fly
     (:class:`~fingertip_grasp_ros.sim.scanner.FlyingPixels`, with ``table``); ``backend`` runs
-    the runs (:mod:`.backends`; default ``jobs`` local processes)."""
+    the runs (:mod:`.backends`; default ``jobs`` local processes).
+    ``segmented`` keeps only the object's pixels of each table frame (camera frame), with
+    ``up`` None (estimated), 'truth' (the table's) or (x, y, z) in the camera frame."""
     from fingertip_grasp_ros.core.space.fingertip_space import fingertip_radius
     from fingertip_grasp_ros.tools.backends import LocalBackend
     from fingertip_grasp_ros.sim.objects import object_mesh
@@ -292,6 +251,10 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
     if view is not None and not partial:
         raise ValueError('--view chooses the camera of a single view: add --partial')
     view = None if view is None else tuple(float(angle) for angle in view)
+    if up is not None and not segmented:
+        raise ValueError('--up is a segmented view\'s: add --segmented')
+    partial, table = partial or segmented, table or segmented
+    up = up if up is None or isinstance(up, str) else tuple(float(v) for v in up)
     os.makedirs(out_dir, exist_ok=True)
     path = os.path.join(out_dir, 'runs.jsonl')
     _drop_cut_line(path)
@@ -305,14 +268,15 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
         raise ValueError(f'--flying-pixels is a share in [0, 1], got {flying_pixels}')
     _refuse_other_scans(records, path, {
         'partial': partial, 'view': None if view is None else list(view), 'noise': noise,
-        'table': table, 'fuse': fuse, 'flying_pixels': flying_pixels})
+        'table': table, 'fuse': fuse, 'flying_pixels': flying_pixels,
+        'segmented': segmented})
     done = {(r['object'], r['radius'], r['method'], r['run']) for r in records}
     total = len(objects) * len(radii) * len(methods) * runs
 
     def tasks_for(method, budgets):
         return [Task(o, rn, r, method, k, seed, partial, view, noise, friction, max_rounds,
                      time_budget, budgets.get((o, rn), 0), table, fuse, completion, protocol,
-                     tuple(settings), physics, flying_pixels)
+                     tuple(settings), physics, flying_pixels, segmented, up)
                 for o in objects for rn, r in radii.items() for k in range(runs)
                 if (o, rn, method, k) not in done]
 
