@@ -6,6 +6,10 @@ Views: the merged full scan; the single view ``scan_object(partial=True)`` uses
 (DEFAULT_VIEW_DIRECTION, front right at 25 degrees elevation, which offers no force-closure
 triple at mu = 0.5); and a single view from the side at 30 degrees elevation, which does.
 
+The single views carry where up is (the object frame's +z, as a robot's tf gives it): with no
+table in them, the planner infers the support under the object's lowest points along it and
+completes the view on it (:mod:`fingertip_grasp_ros.core.perception.support`).
+
 Prints a Markdown table: success over N seeded plans, mean rounds, median time per round
 (search + realisation of one round), and the per-stage times of the first (uncached) plan.
 With --profile, the top functions of a cProfile run of the r1 full-view plans.
@@ -16,6 +20,7 @@ import io
 import platform
 import pstats
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -50,10 +55,12 @@ def main():
           'space | hierarchy | surface | search/round | realisation/round |')
     print('|---|---|---|---|---|---|---|---|---|---|---|')
     sensor = VirtualDepthSensor(mesh)
+    up = np.array([0.0, 0.0, 1.0])
     clouds = {'full': scan_object(mesh, rng=np.random.default_rng(0)),
-              'partial (default view)': scan_object(mesh, partial=True,
-                                                    rng=np.random.default_rng(0)),
-              'partial (side view)': sensor.partial_cloud(SIDE_VIEW, rng=np.random.default_rng(0))}
+              'partial (default view)': replace(scan_object(
+                  mesh, partial=True, rng=np.random.default_rng(0)), up=up),
+              'partial (side view)': replace(sensor.partial_cloud(
+                  SIDE_VIEW, rng=np.random.default_rng(0)), up=up)}
     for view, cloud in clouds.items():
         for name, radius in (('r1', 0.0115), ('r2', 0.026)):
             results = run(cloud, radius, args.plans)
