@@ -76,7 +76,7 @@ def test_a_ply_of_a_tabletop_frame_plans_as_the_frame_does_through_table(
     code_table, _, from_table = plan_json(tmp_path, 'table', ['--object', 'mug', '--table'],
                                           capsys)
     assert 'view: viewpoint (0, 0, 0)' in text_file
-    assert 'completion: completed by symmetry' in text_file
+    assert 'completion: completed by mirror' in text_file
     for code, record in ((code_file, from_file), (code_table, from_table)):
         assert code == 0 and record['success'], record['reason']
         assert record['completion'] == 'mirror' and record['scene']['objects'] == 1

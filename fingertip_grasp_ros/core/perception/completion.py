@@ -178,6 +178,7 @@ class MirrorHypothesis:
     point: np.ndarray
     score: float
     cloud: PointCloud
+    kind: str = 'mirror'
 
 
 @dataclass(frozen=True, eq=False)
@@ -206,9 +207,9 @@ class Completion:
         if self.method == 'none' or not self.hypotheses:
             return 'no completion' + (f': {self.note}' if self.note else '')
         completed = int(np.count_nonzero(~self.cloud.observed_mask))
-        return (f'completed by symmetry: {completed} of {len(self.cloud)} points inferred, '
-                f'{len(self.hypotheses)} hypotheses kept (scores '
-                + ', '.join(f'{h.score:.3f}' for h in self.hypotheses) + ')')
+        return (f'completed by {self.method}: {completed} of {len(self.cloud)} points '
+                f'inferred, {len(self.hypotheses)} hypotheses kept ('
+                + ', '.join(f'{h.kind} {h.score:.3f}' for h in self.hypotheses) + ')')
 
 
 def complete_by_symmetry(observed: PointCloud, plane: SupportPlane, visibility: VisibilityMap,
@@ -335,15 +336,24 @@ def _completed(observed: PointCloud, normal: np.ndarray, level: float, plane: Su
     mirrored_normals = sources - 2.0 * (sources @ normal)[:, None] * normal
     points = np.vstack([observed.points, mirrored])
     normals = np.vstack([observed.normals, mirrored_normals])
-    bottom, bottom_normals = _bottom(points, plane, config.fill_spacing)
-    sides, side_normals = _sides_to_table(points, normals, plane, config.fill_spacing)
-    extra = np.vstack([mirrored, bottom, sides])
-    extra_normals = np.vstack([mirrored_normals, bottom_normals, side_normals])
+    closing, closing_normals = close_on_support(points, normals, plane, config.fill_spacing)
+    extra = np.vstack([mirrored, closing])
+    extra_normals = np.vstack([mirrored_normals, closing_normals])
     return PointCloud(np.vstack([observed.points, extra]),
                       np.vstack([observed.normals, extra_normals]),
                       viewpoint=observed.viewpoint, frame_id=observed.frame_id,
                       view_axis=observed.view_axis,
                       observed=np.r_[np.ones(len(observed), bool), np.zeros(len(extra), bool)])
+
+
+def close_on_support(points: np.ndarray, normals: np.ndarray, plane: SupportPlane,
+                     spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """What closes a completed object (points (n, 3), outward normals (n, 3)) on its
+    support: the bottom inside its footprint, and its lowest band extended down to the
+    support; points (m, 3) and outward normals (m, 3)."""
+    bottom, bottom_normals = _bottom(points, plane, spacing)
+    sides, side_normals = _sides_to_table(points, normals, plane, spacing)
+    return np.vstack([bottom, sides]), np.vstack([bottom_normals, side_normals])
 
 
 def _bottom(points: np.ndarray, plane: SupportPlane, spacing: float):

@@ -10,16 +10,23 @@ hide. When completion does not run, the result says why and how to have it.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 from fingertip_grasp_ros.core.perception.completion import (
     Completion, CompletionConfig, VisibilityMap, complete_by_symmetry)
 from fingertip_grasp_ros.core.perception.scene import Scene
+from fingertip_grasp_ros.core.perception.shadow_completion import complete_by_shadow
 from fingertip_grasp_ros.core.perception.support import support_points
 
 #: Spacing (m) of the support put back around a segmented object for the visibility map.
 _SUPPORT_SPACING = 0.004
+#: A mirror plane this consistent with the view (its share of contradicting mirrored points
+#: below this) is trusted alone; otherwise the shadow hypothesis is kept beside it, and a
+#: grasp must hold under both.
+_MIRROR_TRUSTED = 0.0
 
 
 def view_evidence(cloud: PointCloud, scene: Scene, around: np.ndarray,
@@ -59,4 +66,12 @@ def complete_view(cloud: PointCloud, working: PointCloud, scene: Scene,
     if reason:
         return Completion(working, 'none', note=reason)
     visibility = view_evidence(cloud, scene, working.points, config.visibility_tolerance)
-    return complete_by_symmetry(working, scene.plane, visibility, config)
+    mirror = complete_by_symmetry(working, scene.plane, visibility, config)
+    shadow = complete_by_shadow(working, scene.plane, cloud.viewpoint, config.fill_spacing)
+    if shadow is None:
+        return mirror
+    if mirror.method == 'none':
+        return Completion(shadow.cloud, 'shadow', [shadow])
+    if mirror.hypotheses[0].score < _MIRROR_TRUSTED:
+        return mirror
+    return replace(mirror, hypotheses=[*mirror.hypotheses, shadow])
