@@ -145,6 +145,8 @@
     target_frame: ''
     # the camera's frame: its origin, from /tf at the cloud's stamp, is the viewpoint of clouds in a frame that is not optical; a frame id (no leading '/'), or '' for none
     sensor_frame: ''
+    # a frame whose +z is up (e.g. base_link), from /tf at the cloud's stamp: a cloud without a table is planned on a support under the object along it (empty: up estimated for a view in its camera's optical frame); a frame id (no leading '/'), or '' for none
+    up_frame: ''
     # the camera's position in the cloud's frame, when neither an optical frame nor sensor_frame gives it; three finite numbers (x, y, z), or NaN for none, m
     viewpoint: [.nan, .nan, .nan]
     # seconds a plan waits for /tf to reach a cloud's stamp; a number in [0, 10] s

@@ -85,8 +85,10 @@ def cloud_to_plan(items, settings: dict, lookup) -> CloudToPlan:
     """The cloud to plan on for ``items`` (CloudItems with clouds, newest first): the newest
     alone, or the fusion of those that can join it; and a note of what was fused or left out.
 
-    ``settings`` holds ``sensor_frame``, ``viewpoint`` and ``target_frame`` (the node's
-    parameters); ``lookup(target, source, stamp_ns)`` returns a RigidTransform or raises
+    ``settings`` holds ``sensor_frame``, ``viewpoint``, ``target_frame`` and optionally
+    ``up_frame`` (the node's parameters: the planned cloud's ``up`` is that frame's +z, from TF
+    at the newest cloud's stamp; a frame TF cannot place is said in the note and up is left
+    to be estimated); ``lookup(target, source, stamp_ns)`` returns a RigidTransform or raises
     TransformError.
 
     Raises
@@ -95,6 +97,20 @@ def cloud_to_plan(items, settings: dict, lookup) -> CloudToPlan:
         When the newest cloud cannot be planned on (no viewpoint, or no transform into
         ``target_frame`` while fusing).
     """
+    planned = _fused(items, settings, lookup)
+    up_frame = settings.get('up_frame', '')
+    if not up_frame or planned.cloud.up is not None:
+        return planned
+    try:
+        pose = lookup(planned.cloud.frame_id, up_frame, items[0].stamp_ns)
+    except TransformError as error:
+        return planned._replace(note=planned.note + f"; up_frame '{up_frame}' cannot be "
+                                                    f'placed ({error}): up not given')
+    return planned._replace(cloud=replace(planned.cloud, up=pose.rotation[:, 2]))
+
+
+def _fused(items, settings: dict, lookup) -> CloudToPlan:
+    """:func:`cloud_to_plan` before up is given."""
     newest = items[0]
     oriented = [oriented_cloud(newest.cloud, newest.stamp_ns, settings, lookup)]
     if len(items) == 1:

@@ -84,6 +84,10 @@ NODE_PARAMETERS = (
     NodeParameter('sensor_frame', '', FrameName(),
                   'the camera\'s frame: its origin, from /tf at the cloud\'s stamp, is the '
                   'viewpoint of clouds in a frame that is not optical'),
+    NodeParameter('up_frame', '', FrameName(),
+                  'a frame whose +z is up (e.g. base_link), from /tf at the cloud\'s stamp: a '
+                  'cloud without a table is planned on a support under the object along it '
+                  '(empty: up estimated for a view in its camera\'s optical frame)'),
     NodeParameter('viewpoint', NO_POINT, OptionalPoint('m'),
                   'the camera\'s position in the cloud\'s frame, when neither an optical frame '
                   'nor sensor_frame gives it'),

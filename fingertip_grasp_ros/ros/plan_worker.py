@@ -36,7 +36,7 @@ from fingertip_grasp_ros.ros.plan_jobs import (
 from fingertip_grasp_ros.ros.stamps import stamp_ns, stamp_text
 
 #: Settings a plan's result depends on besides the planner's configuration.
-PLAN_SETTINGS = ('sensor_frame', 'viewpoint', 'target_frame', 'fuse_clouds')
+PLAN_SETTINGS = ('sensor_frame', 'viewpoint', 'target_frame', 'fuse_clouds', 'up_frame')
 COUNTERS = ('received', 'rejected', 'dropped', 'preempted', 'planned', 'published', 'failed')
 
 
