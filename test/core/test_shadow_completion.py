@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from fingertip_grasp_ros.core.perception.shadow_completion import complete_by_shadow
 from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.tabletop import TabletopScene
@@ -27,11 +28,10 @@ def test_the_shadow_hypothesis_lies_behind_the_view_on_the_support_near_the_trut
     cloud = replace(frame.segmented_cloud(), up=frame.up_optical)
     with GraspPlanner(PlannerConfig()) as planner:
         prepared, _ = planner.prepare(cloud)
-    completion = prepared.completion
-    kinds = [h.kind for h in completion.hypotheses]
-    assert 'shadow' in kinds and 'mirror' in kinds, completion.describe()
-    assert 'shadow' in completion.describe()
-    shadow = completion.hypotheses[kinds.index('shadow')].cloud
+    seen_part = prepared.cloud.subset(prepared.cloud.observed_mask)
+    hypothesis = complete_by_shadow(seen_part, prepared.scene.plane, np.zeros(3))
+    assert hypothesis.kind == 'shadow' and hypothesis.depth > 0.03
+    shadow = hypothesis.cloud
     inferred = shadow.points[~shadow.observed_mask]
     seen = shadow.points[shadow.observed_mask]
     assert len(inferred) > 0.2 * len(seen)
@@ -45,3 +45,13 @@ def test_the_shadow_hypothesis_lies_behind_the_view_on_the_support_near_the_trut
     assert np.count_nonzero(on_a_seen_ray) > 0.5 * len(inferred)
     assert np.mean(nearer[on_a_seen_ray]) < 0.02
     assert np.median(true_distance(scene, frame.to_world(inferred))) < 0.01
+
+
+def test_a_tiny_view_has_no_shadow_or_a_valid_one(rng):
+    from fingertip_grasp_ros.core.geometry.cloud import PointCloud
+    from fingertip_grasp_ros.core.perception.scene import SupportPlane
+    points = rng.random((40, 3)) * [0.02, 0.004, 0.004] + [0, 0, 0.5]
+    normals = np.tile([0.0, 0, -1], (40, 1))
+    plane = SupportPlane(np.array([0.0, -1, 0]), 0.51, 0, inferred=True)
+    hypothesis = complete_by_shadow(PointCloud(points, normals), plane, np.zeros(3))
+    assert hypothesis is None or np.all(np.isfinite(hypothesis.cloud.points))

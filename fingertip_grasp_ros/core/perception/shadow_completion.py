@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fingertip_grasp_ros.core.geometry.cloud import PointCloud, voxel_downsample
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 from fingertip_grasp_ros.core.perception.completion import close_on_support
 from fingertip_grasp_ros.core.perception.scene import SupportPlane
 
@@ -79,8 +79,7 @@ def complete_by_shadow(observed: PointCloud, plane: SupportPlane, viewpoint,
     depth = max(float(np.ptp(points @ side)), float(np.ptp(along)))
     cap = float(along.min()) + depth
     ends, on_cap = _ray_ends(points, rays, plane, back, cap)
-    sample = voxel_downsample(PointCloud(ends[on_cap]), fill_spacing).points if np.any(
-        on_cap) else np.zeros((0, 3))
+    sample = ends[_thinned(ends[on_cap], fill_spacing)] if np.any(on_cap) else np.zeros((0, 3))
     sides, side_normals = _silhouette_sides(points, normals, rays, viewpoint, plane, back,
                                             cap)
     new = np.vstack([sample, sides])
@@ -95,6 +94,12 @@ def complete_by_shadow(observed: PointCloud, plane: SupportPlane, viewpoint,
                        view_axis=observed.view_axis,
                        observed=np.r_[np.ones(len(points), bool), np.zeros(len(extra), bool)])
     return ShadowHypothesis(depth, 0.0, cloud)
+
+
+def _thinned(points: np.ndarray, spacing: float) -> np.ndarray:
+    """Indices of one of ``points`` (k, 3) per ``spacing`` voxel (however few or close)."""
+    keys = np.floor(points / spacing).astype(np.int64)
+    return np.unique(keys, axis=0, return_index=True)[1]
 
 
 def _ray_ends(points, rays, plane: SupportPlane, back, cap: float):
@@ -118,7 +123,11 @@ def _silhouette_sides(points, normals, rays, viewpoint, plane: SupportPlane, bac
     grazing = np.abs(np.einsum('ij,ij->i', normals, rays)) < _GRAZING
     if not np.any(grazing):
         return np.zeros((0, 3)), np.zeros((0, 3))
-    edge = voxel_downsample(PointCloud(points[grazing], normals[grazing]), _SIDE_SPACING)
+    keep = np.flatnonzero(grazing)[_thinned(points[grazing], _SIDE_SPACING)]
+    edge = PointCloud(points[keep], normals[keep]) if len(keep) >= 2 and np.ptp(
+        points[keep], axis=0).max() >= 0.01 else None
+    if edge is None:
+        return np.zeros((0, 3)), np.zeros((0, 3))
     edge_rays = edge.points - viewpoint
     edge_rays /= np.linalg.norm(edge_rays, axis=1, keepdims=True)
     ends, _ = _ray_ends(edge.points, edge_rays, plane, back, cap)
