@@ -216,7 +216,7 @@ class JobBoard:
         if job.state == 'queued':
             job.grasp_count = max(job.grasp_count, grasp_count)
         running = self.running
-        if running is not None and running is not job and running.auto and \
+        if job.state == 'queued' and running is not None and running.auto and \
                 not running.waiters and not running.cancel.is_set():
             running.preempted = True  # a request never waits behind an automatic plan
             running.cancel.set()

@@ -71,3 +71,22 @@ def test_the_profile_is_set_unless_the_user_chose_one():
     assert chosen == {'FASTRTPS_DEFAULT_PROFILES_FILE': '/etc/mine.xml'}
     assert dds_profile.use_large_cloud_profile({'RMW_IMPLEMENTATION': 'rmw_cyclonedds_cpp'}) \
         is None
+
+
+def test_a_request_preempts_an_automatic_plan_unless_it_shares_it_or_is_answered_already():
+    board = JobBoard()
+    board.automatic_plan('a', views('a'), 1)
+    automatic = board.next()
+    shared = board.request('a', views('a'), 1)  # the very cloud: shared, not stopped
+    assert shared is automatic and not automatic.cancel.is_set()
+    board.finish(automatic, Answer(OK, '', Header()))
+    board.automatic_plan('b', views('b'), 1)
+    automatic = board.next()
+    assert board.request('a', views('a'), 1).state == 'done'  # answered at once
+    assert not automatic.cancel.is_set()
+    own = board.request('c', views('c'), 1)
+    assert automatic.cancel.is_set() and automatic.preempted
+    board.finish(automatic, Answer(CANCELLED, '', Header()))
+    assert board.next() is own  # the request first,
+    board.finish(own, Answer(OK, '', Header()))
+    assert board.next().key == 'b'  # then the preempted automatic plan again
