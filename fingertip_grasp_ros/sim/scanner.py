@@ -63,7 +63,8 @@ class SensorHoles:
         Pixels whose ray meets the surface more than this far from its normal are lost.
     shadow : float
         A pixel whose 4-neighbour is nearer by more than this (m) is lost: the shadow a
-        projector-camera pair leaves beside a foreground edge, and flying pixels there.
+        projector-camera pair leaves beside a foreground edge (:class:`FlyingPixels` returns
+        some of them between the two surfaces instead).
     """
 
     dropout: float = 0.01

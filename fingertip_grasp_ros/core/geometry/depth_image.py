@@ -140,7 +140,7 @@ class RangeImage:
     footprint : float
         Angle (rad) between neighbouring pixels' rays: a pixel is ``range * footprint`` wide.
     fill : float
-        Pairs of side-by-side pixels that both have a point, per point and direction: about 1
+        Pairs of side-by-side pixels (along a row) that both have a point, per point: about 1
         for a camera's frame, far less for one thinned to a coarser spacing than its pixels.
     """
 
@@ -159,18 +159,20 @@ class RangeImage:
         distance = np.linalg.norm(offset, axis=1)
         if np.any(distance < 1e-9):
             return None
-        ranges = np.full(cloud.image_shape, np.nan)
+        # float32 halves the filters' memory traffic; its 1e-7 is a tenth of a micrometre
+        ranges = np.full(cloud.image_shape, np.nan, dtype=np.float32)
         rows, columns = cloud.pixels[:, 0], cloud.pixels[:, 1]
         ranges[rows, columns] = distance
         directions = offset / distance[:, None]
-        ray = np.full(cloud.image_shape + (3,), np.nan)
-        ray[rows, columns] = directions
-        cosines = np.concatenate([np.einsum('ijk,ijk->ij', ray[:, 1:], ray[:, :-1]).ravel(),
-                                  np.einsum('ijk,ijk->ij', ray[1:], ray[:-1]).ravel()])
-        cosines = cosines[np.isfinite(cosines)]
+        # side-by-side pixels (in the flattened image, the next column of the same row)
+        flat = rows.astype(np.int64) * cloud.image_shape[1] + columns
+        order = np.argsort(flat, kind='stable')
+        beside = (np.diff(flat[order]) == 1) & (np.diff(rows[order]) == 0)
+        first, second = order[:-1][beside], order[1:][beside]
+        cosines = np.einsum('ij,ij->i', directions[first], directions[second])
         footprint = float(np.median(np.arccos(np.clip(cosines, -1, 1)))) if cosines.size \
             else 0.0
-        return cls(ranges, directions, cloud.pixels, footprint, cosines.size / (2 * len(cloud)))
+        return cls(ranges, directions, cloud.pixels, footprint, cosines.size / len(cloud))
 
     def at_points(self, image: np.ndarray) -> np.ndarray:
         """Values of an image (height, width) at the cloud's points, shape (N,)."""
@@ -195,7 +197,7 @@ def estimate_depth_noise(ranges: np.ndarray) -> float | None:
         before = np.take(ranges, np.arange(0, ranges.shape[axis] - 2), axis=axis)
         middle = np.take(ranges, np.arange(1, ranges.shape[axis] - 1), axis=axis)
         after = np.take(ranges, np.arange(2, ranges.shape[axis]), axis=axis)
-        second = (before - 2 * middle + after).ravel()
+        second = (before - 2 * middle + after).ravel().astype(float)
         differences.append(second[np.isfinite(second)])
     second = np.concatenate(differences)
     if second.size < 100:
@@ -240,12 +242,14 @@ def bilateral_ranges(ranges: np.ndarray, spatial_px: float, range_sigma: float) 
         weights = np.zeros_like(result)
         for k in range(-reach, reach + 1):
             other = _shifted(result, k, 0) if axis == 0 else _shifted(result, 0, k)
-            weight = np.exp(-0.5 * (k / spatial_px) ** 2
-                            - 0.5 * ((other - result) / range_sigma) ** 2)
-            weight = np.where(np.isfinite(weight), weight, 0.0)
-            total += weight * np.where(np.isfinite(other), other, 0.0)
+            weight = np.exp(np.float32(-0.5 * (k / spatial_px) ** 2)
+                            - np.float32(0.5 / range_sigma ** 2) * (other - result) ** 2)
+            weight[~np.isfinite(weight)] = 0.0
+            other[weight == 0] = 0.0
+            total += weight * other
             weights += weight
-        result = np.where(weights > 0, total / np.maximum(weights, 1e-300), np.nan)
+        with np.errstate(invalid='ignore', divide='ignore'):
+            result = np.where(weights > 0, total / weights, np.nan).astype(np.float32)
     return result
 
 
