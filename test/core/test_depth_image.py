@@ -69,7 +69,7 @@ def test_a_3_mm_frame_has_fingertip_units_on_the_object_on_its_true_surface(mug,
 
 def test_flying_pixels_lie_between_the_surfaces_at_depth_edges(mug):
     # the same scene seen by a sensor that loses no pixel, to find the depth edges
-    whole = TabletopScene(load_object('mug'), holes=SensorHoles(0.0, 90.0, np.inf),
+    whole = TabletopScene(load_object('mug'), holes=SensorHoles(0.0, 90.0, 1e9),
                           pose=mug.object_pose)
     clean = whole.view(noise_std=0.0, rng=np.random.default_rng(6))
     frame = mug.view(noise_std=0.0, rng=np.random.default_rng(6),
