@@ -155,3 +155,5 @@
     pregrasp_distance: 0.1
     # how many of the newest clouds are merged into the one planned on; 1: no fusion; an integer in [1, 16]
     fuse_clouds: 1
+    # an automatic plan first re-validates the current grasp on the new cloud (same object in the same place, contacts on its surface, force closure, no points inside the hand) and plans anew only when that fails
+    track_grasps: true

@@ -85,6 +85,11 @@ def plan_summary(result, note: str, times: dict) -> str:
                  f'{result.unit_count} fingertip units')
     if result.stopped:
         parts.append(f'stopped: {result.stopped}')
+    tracking = result.tracking
+    if tracking is not None:
+        parts.append(('re-validated: the grasp of an earlier frame' + (
+            ', moved with the object' if tracking.moved else '')) if tracking.revalidated
+            else f'a new grasp ({tracking.reason})')
     if note:
         parts.append(note)
     order = ['queued', 'convert', 'views', *(k for k in result.times if k != 'total'),

@@ -99,6 +99,10 @@ NODE_PARAMETERS = (
     NodeParameter('fuse_clouds', 1, Range(1, 16, integer=True),
                   'how many of the newest clouds are merged into the one planned on; 1: no '
                   'fusion'),
+    NodeParameter('track_grasps', True, None,
+                  'an automatic plan first re-validates the current grasp on the new cloud '
+                  '(same object in the same place, contacts on its surface, force closure, no '
+                  'points inside the hand) and plans anew only when that fails'),
 )
 
 

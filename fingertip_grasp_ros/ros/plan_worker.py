@@ -24,6 +24,7 @@ from fingertip_grasp_ros.core.geometry.transform_buffer import RigidTransform, T
 from fingertip_grasp_ros.core.planner import GraspPlanner
 from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.core.planner_results import PlanResult
+from fingertip_grasp_ros.core.planner_tracking import GraspTracker
 from fingertip_grasp_ros.ros.answers import (
     cut_answer, grasps_wanted, in_frame, plan_message, unconnected_frames)
 from fingertip_grasp_ros.ros.cloud_intake import convert_cloud, stamp_problem
@@ -285,7 +286,7 @@ class PlanWorker:
 
     # -- the worker --------------------------------------------------------------------------
     def _work(self) -> None:
-        planner = None
+        planner = tracker = None
         try:
             while True:
                 with self._lock:
@@ -302,8 +303,9 @@ class PlanWorker:
                             planner.close()
                         # the reachability settings are read-only: the manifold never changes
                         planner = GraspPlanner(config, manifold=self._manifold)
+                        tracker = GraspTracker(planner)
                     planner.config = config
-                    answer = self._plan(job, planner, config, settings)
+                    answer = self._plan(job, tracker, config, settings)
                 except Exception as error:  # noqa: BLE001 - the worker outlives anything
                     answer = self._planner_error(job, error)
                 self._finish(job, answer, config, settings)
@@ -323,8 +325,9 @@ class PlanWorker:
                     pass
         return report
 
-    def _plan(self, job, planner: GraspPlanner, config: PlannerConfig, settings: dict) -> Answer:
-        """Plan one job; never raises."""
+    def _plan(self, job, tracker: GraspTracker, config: PlannerConfig, settings: dict) -> Answer:
+        """Plan one job (an automatic one re-validates the tracked grasp first, with
+        ``track_grasps``); never raises."""
         started = time.monotonic()
         deadline = started + settings['plan_timeout']
         times = {'queued': started - job.created}
@@ -352,8 +355,10 @@ class PlanWorker:
             times['views'] = time.perf_counter() - start
             # one seed on one cloud gives one grasp; a negative seed: fresh entropy per plan
             seed = settings['seed'] if settings['seed'] >= 0 else None
-            result = planner.plan(cloud, seed=seed, cancel=job.cancel, deadline=deadline,
-                                  progress=self._progress(job))
+            plan = (tracker.update if job.auto and settings['track_grasps']
+                    else tracker.planner.plan)
+            result = plan(cloud, seed=seed, cancel=job.cancel, deadline=deadline,
+                          progress=self._progress(job))
         except Refusal as refusal:
             return Answer(refusal.code, refusal.message, header, times=times)
         except Exception as error:  # noqa: BLE001 - the worker must outlive any failure

@@ -1,6 +1,7 @@
 """The plan worker without DDS: requests first (a request preempts or shares an automatic
 plan, which then resumes), cancels before a plan exists, frames checked before planning,
-stale clouds, and the fused cloud it plans on, the same as ``replay --fuse``'s."""
+stale clouds, the fused cloud it plans on, the same as ``replay --fuse``'s, and automatic plans
+of a static scene that keep re-validating one grasp (``track_grasps``)."""
 from concurrent.futures import Future
 
 import numpy as np
@@ -15,6 +16,7 @@ from fingertip_grasp_ros.ros.plan_jobs import (
 from fingertip_grasp_ros.ros.plan_worker import PlanWorker
 from fingertip_grasp_ros.ros.stamps import stamp_ns
 from fingertip_grasp_ros.sim.objects import load_object
+from fingertip_grasp_ros.sim.tabletop import TabletopScene
 from fingertip_grasp_ros.tools.replay import replay_offline
 from fingertip_grasp_ros.tools.scan import record_scan
 
@@ -184,3 +186,42 @@ def test_replay_fuse_and_the_node_plan_on_the_same_fused_cloud(tmp_path, manifol
         np.testing.assert_array_equal(ours.points, theirs.points)
         np.testing.assert_array_equal(ours.normals, theirs.normals)
     assert stamp_ns(messages[0].header.stamp) == 1_700_000_000_000_000_000
+
+
+def test_automatic_plans_of_a_static_scene_keep_re_validating_the_same_grasp(manifold):
+    scene = TabletopScene(load_object('cylinder'))
+    frames = [scene.view(rng=np.random.default_rng(k)).view for k in range(3)]
+    worker = make_worker(manifold, PlannerConfig(max_rounds=40, time_budget=60.0),
+                         auto_plan=True)
+    try:
+        worker.receive(view_message(frames[0], 50))
+        assert wait_for(lambda: worker.idle and worker.counters['planned'] == 1, 120.0)
+        assert len(worker.published) == 1, worker.logs
+        first = worker.published[0].grasps[0]
+        for sec, frame in ((51, frames[1]), (52, frames[2])):
+            worker.receive(view_message(frame, sec))
+            assert wait_for(lambda: worker.idle and worker.published[-1].cloud_header.stamp.sec
+                            == sec, 120.0), worker.logs
+            np.testing.assert_array_equal(worker.published[-1].grasps[0].contacts,
+                                          first.contacts)
+        reply = ask(worker)  # the newest cloud's answer: the re-validated grasp
+        assert reply.reason == OK and 're-validated' in reply.message, reply.message
+    finally:
+        assert worker.stop()
+
+
+def test_without_track_grasps_every_automatic_plan_is_new(manifold):
+    scene = TabletopScene(load_object('cylinder'))
+    frames = [scene.view(rng=np.random.default_rng(k)).view for k in range(2)]
+    worker = make_worker(manifold, PlannerConfig(max_rounds=40, time_budget=60.0),
+                         auto_plan=True, track_grasps=False)
+    try:
+        for sec, frame in ((60, frames[0]), (61, frames[1])):
+            worker.receive(view_message(frame, sec))
+            assert wait_for(lambda: worker.idle and worker.counters['planned'] >= sec - 59,
+                            120.0), worker.logs
+        reply = ask(worker)
+        assert reply.success and 're-validated' not in reply.message, reply.message
+        assert 'round' in reply.message
+    finally:
+        assert worker.stop()
