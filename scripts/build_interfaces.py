@@ -35,7 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: Built in this order (neither depends on the other).
 PACKAGES = ('tf2_msgs', 'fingertip_grasp_interfaces')
 #: Python modules the build must make importable, one per package.
-IMPORT_CHECK = ('import tf2_msgs.msg, tf2_msgs.srv, tf2_msgs.action; '
+IMPORT_CHECK = ('import tf2_msgs.msg; '
                 'import fingertip_grasp_interfaces.msg, fingertip_grasp_interfaces.srv, '
                 'fingertip_grasp_interfaces.action')
 _PYTHON_INCLUDE = re.compile(r'.*/include/python3\.\d+$')

@@ -2,35 +2,24 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>tf2_msgs</name>
-  <version>0.36.4</version>
+  <version>0.1.0</version>
   <description>
-    tf2_msgs
+    tf2_msgs/msg/TFMessage only, wire-compatible with ROS 2 Jazzy's, for fingertip_grasp_ros
+    in a virtualenv (there is no tf2_msgs wheel). A ROS workspace uses its installed tf2_msgs.
   </description>
-
-  <maintainer email="alejandro@openrobotics.org">Alejandro Hernandez Cordero</maintainer>
-  <maintainer email="clalancette@openrobotics.org">Chris Lalancette</maintainer>
-
-  <license>BSD</license>
-  <url type="website">http://www.ros.org/wiki/tf2_msgs</url>
-
-  <author>Eitan Marder-Eppstein</author>
-  <author email="tfoote@osrfoundation.org">Tully Foote</author>
+  <maintainer email="maintainers@fingertip-grasp-ros.invalid">fingertip_grasp_ros maintainers</maintainer>
+  <license>Apache-2.0</license>
 
   <buildtool_depend>ament_cmake</buildtool_depend>
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
 
-  <depend>builtin_interfaces</depend>
   <depend>geometry_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
-
-  <test_depend>ament_lint_common</test_depend>
 
   <member_of_group>rosidl_interface_packages</member_of_group>
 
   <export>
     <build_type>ament_cmake</build_type>
-    <ros1_bridge mapping_rules="tfmessage_bridge_mapping_rule.yaml" />
   </export>
-
 </package>
