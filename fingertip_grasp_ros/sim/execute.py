@@ -149,7 +149,7 @@ def contact_tolerance(obj: TrueObject, contacts, radius: float, samples: int,
     (true surface, with its normal); returns the fraction of ``samples`` such triples with
     Q > 0, counted by
     :func:`~fingertip_grasp_ros.core.grasp.surface_normals.perturbed_force_closure` as the
-    planner's check (d) counts it on the cloud.
+    planner's perturbation check counts it on the cloud.
     """
     return perturbed_force_closure(obj.surface, contacts, obj.centroid, friction,
                                    obj.torque_scale, cone_edges, radius, samples, rng) / samples

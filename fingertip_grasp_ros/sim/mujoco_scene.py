@@ -3,7 +3,7 @@
 
 :class:`MujocoGraspScene` has the methods the hold test and the disturbance protocol call on a
 pybullet scene, so :func:`~fingertip_grasp_ros.sim.held.held_test` and
-:func:`~fingertip_grasp_ros.sim.disturbance_test.disturbance_test` run unchanged on it
+:func:`~fingertip_grasp_ros.sim.disturbance_protocol.disturbance_test` run unchanged on it
 (``scene_type``). What is the same as in pybullet:
 
 * the hand: our URDF (``urdf/barrett_hand.urdf``) compiled by MuJoCo's URDF import into an

@@ -5,7 +5,7 @@ For every object: scan it fully with the virtual sensor, plan up to K grasps in 
 (:attr:`PlannerConfig.grasp_count`: distinct triples of fingertip cells), and judge each on
 the true mesh: *Stable* (:func:`~fingertip_grasp_ros.sim.execute.execute_grasp`), *Held*
 (:func:`~fingertip_grasp_ros.sim.held.held_test`: lift and shake) and DexGraspBench's
-disturbance protocol (:func:`~fingertip_grasp_ros.sim.disturbance_test.disturbance_test`), in
+disturbance protocol (:func:`~fingertip_grasp_ros.sim.disturbance_protocol.disturbance_test`), in
 pybullet and, with ``physics`` ``mujoco`` or ``both``, in MuJoCo (:mod:`.engines`).
 
 One task is one object (:func:`run_object`); a backend (:mod:`.backends`) runs the tasks in

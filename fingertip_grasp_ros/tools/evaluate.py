@@ -114,7 +114,7 @@ def _in_frame(grasp, to_world):
 def run_task(task: Task) -> dict:
     """Scan, plan, execute and judge one run; a JSON-ready record."""
     from fingertip_grasp_ros.sim.execute import contact_tolerance, execute_grasp
-    from fingertip_grasp_ros.sim.disturbance_test import disturbance_test
+    from fingertip_grasp_ros.sim.disturbance_protocol import disturbance_test
     from fingertip_grasp_ros.sim.grasp_scene import ContactPhysics
     from fingertip_grasp_ros.sim.held import held_test
     from fingertip_grasp_ros.tools.engines import judge_physics

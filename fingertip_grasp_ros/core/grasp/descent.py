@@ -30,8 +30,8 @@ from fingertip_grasp_ros.core.geometry.rigid import rotvec_left_jacobian, rotvec
 from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
 
 #: The descent stops when an iteration changes the cost or the variables by less than this share:
-#: 1e-4 takes about half the function evaluations of scipy's default 1e-8, and the palm ends
-#: within a millimetre of where 1e-8 takes it but in flat valleys; the closing decides anyway.
+#: 1e-4 takes far fewer function evaluations than scipy's default 1e-8, and the palm ends near
+#: where 1e-8 takes it but in flat valleys; the closing decides anyway.
 DESCENT_TOLERANCE = 1e-4
 
 

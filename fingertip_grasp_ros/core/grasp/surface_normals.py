@@ -1,6 +1,6 @@
 """The object's surface as the cloud gives it, for judging contacts: the outward normal at any
 point, the thickness behind a contact, and whether force closure survives moving the contacts
-a little (realisation's check (d), the evaluation's tolerance, paper Fig. 9).
+a little (realisation's perturbation check, the evaluation's tolerance, paper Fig. 9).
 """
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ class SurfaceNormals:
     @cached_property
     def spacing(self) -> float:
         """The points' median nearest-neighbour distance, metres (computed when first asked:
-        only check (e) needs it)."""
+        only the edges check needs it)."""
         return median_spacing(self.points, self._tree)
 
     def __call__(self, positions: np.ndarray) -> np.ndarray:
@@ -103,8 +103,8 @@ def perturbed_force_closure(surface: SurfaceNormals, contacts, centre, friction:
                             rng: np.random.Generator) -> int:
     """How many of ``samples`` perturbed contact sets
     (:meth:`SurfaceNormals.perturbed_contacts`, within ``radius`` m) are force closure,
-    Q > 0 (:func:`~fingertip_grasp_ros.core.grasp.quality.is_force_closure`). Check (d) and the
-    evaluation's tolerance (paper Fig. 9) both count this. Other parameters as for
+    Q > 0 (:func:`~fingertip_grasp_ros.core.grasp.quality.is_force_closure`). The perturbation
+    check and the evaluation's tolerance (paper Fig. 9) both count this. Other parameters as for
     :func:`~fingertip_grasp_ros.core.grasp.quality.l1_quality`."""
     points, normals = surface.perturbed_contacts(contacts, radius, samples, rng)
     return sum(is_force_closure(p, -n, centre, friction, torque_scale, cone_edges)
@@ -113,9 +113,9 @@ def perturbed_force_closure(surface: SurfaceNormals, contacts, centre, friction:
 
 def fragile_share(surface: SurfaceNormals, contacts, centre, friction: float,
                   torque_scale: float, cone_edges: int, radius: float, samples: int) -> float:
-    """Check (d): the share of ``samples`` perturbed contact sets that are not force closure
-    (:func:`perturbed_force_closure`); 0 when ``samples`` is 0. The draws are seeded, so a
-    grasp always gets the same verdict."""
+    """The perturbation check: the share of ``samples`` perturbed contact sets that are not
+    force closure (:func:`perturbed_force_closure`); 0 when ``samples`` is 0. The draws are
+    seeded, so a grasp always gets the same verdict."""
     if samples == 0:
         return 0.0
     closed = perturbed_force_closure(surface, contacts, centre, friction, torque_scale,

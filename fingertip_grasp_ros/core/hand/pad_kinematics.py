@@ -2,7 +2,7 @@
 
 The descent of realisation (:mod:`fingertip_grasp_ros.core.grasp.realize`) asks for the pad frames
 tens of thousands of times a plan; through pybullet (reset 8 joints, read 3 link states) each
-costs about 60 microseconds, and finite differences in the 4 joints need 5 per step. Here the
+costs tens of microseconds, and finite differences in the 4 joints need 5 per step. Here the
 chains palm -> pad link are read once from the URDF and evaluated in numpy, and the Jacobian is
 analytic (a revolute joint with axis a through o moves a point p by a x (p - o) and turns a
 direction n by a x n), so a step costs one evaluation.

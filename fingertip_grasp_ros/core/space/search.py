@@ -57,7 +57,7 @@ class SearchConfig:
         more). Range [1, 100000].
     search_cone_edges : int
         Cone edges while searching. Four edges span a pyramid inside the eight-edge one, so a
-        hypothesis that is force closure with 4 is so with 8; the search is 5x faster and the
+        hypothesis that is force closure with 4 is so with 8; the search is cheaper and the
         planner reports Q with ``cone_edges``. Range [3, 64].
     clearance_weight : float
         gamma, per metre of palm intrusion (see the module docstring). Range [0, 10000] 1/m.
