@@ -8,7 +8,8 @@ import pytest
 from scipy.spatial import cKDTree
 
 from fingertip_grasp_ros.core.perception.shadow_completion import complete_by_shadow
-from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+from fingertip_grasp_ros.core.planner import GraspPlanner
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.tabletop import TabletopScene
 

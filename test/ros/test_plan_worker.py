@@ -8,7 +8,8 @@ import numpy as np
 from builtin_interfaces.msg import Time
 
 from fingertip_grasp_ros.core.geometry.transform_buffer import TransformBuffer
-from fingertip_grasp_ros.core.planner import GraspPlanner, PlannerConfig
+from fingertip_grasp_ros.core.planner import GraspPlanner
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.ros import bags
 from fingertip_grasp_ros.ros.parameters import NODE_PARAMETERS
 from fingertip_grasp_ros.ros.plan_jobs import (
