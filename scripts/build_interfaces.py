@@ -191,13 +191,17 @@ def main(argv=None) -> None:
         print(f'build_interfaces: pointed {changed} rosidl_generator_py CMake exports at '
               f'{sysconfig.get_paths()["include"]}')
     env = build_environment(prefix)
+    print(f'build_interfaces: generating and compiling {", ".join(PACKAGES)} with rosidl and '
+          f'CMake (about a minute on 2 cores the first time, seconds when nothing changed; '
+          f'logs in {args.build_base}/<package>/build.log)', flush=True)
     total = 0.0
     for name in PACKAGES:
+        print(f'build_interfaces: {name}: configure, build, install ...', flush=True)
         seconds = build_package(name, prefix, args.build_base.resolve(), args.jobs, env)
         total += sum(seconds.values())
         steps = ', '.join(f'{step} {value:.1f} s' for step, value in seconds.items())
         print(f'build_interfaces: {name} installed into {prefix} ({cmake_generator()}: '
-              f'{steps})')
+              f'{steps})', flush=True)
     check_imports(prefix)
     print(f'build_interfaces: done in {total:.1f} s')
 
