@@ -1,5 +1,10 @@
 """The evaluation's summary: one row per object, radius and method from the runs' records,
-and its Markdown and CSV tables (:mod:`~fingertip_grasp_ros.tools.evaluate` writes them)."""
+and its Markdown and CSV tables (:mod:`~fingertip_grasp_ros.tools.evaluate` writes them).
+
+In the Markdown table each percentage of a count is printed with its 95 % Wilson interval over
+the n the row gives it (``row['counts']``): ``75 (53–89)`` is 15 of 20 runs, and a figure from
+another machine reproduces it when it falls in 53–89 %. The CSV keeps the bare numbers, with
+the runs column to compute intervals from."""
 from __future__ import annotations
 
 import csv
@@ -8,6 +13,7 @@ import os
 import numpy as np
 
 from fingertip_grasp_ros.tools.engines import mujoco_summary
+from fingertip_grasp_ros.tools.intervals import wilson_interval
 
 
 def _mean_std(values) -> str:
@@ -22,7 +28,20 @@ def _mean_positive(values) -> float | None:
     return float(np.mean(values)) if values else None
 
 
+def _counts(group, passed) -> dict:
+    """How many runs (or judged grasps) each percentage of a row is of: its n."""
+    def judged(key):
+        return sum(r.get(key) is not None for r in group)
+    return {'stable_pct': len(group), 'held_pct': len(group), 'protocol_pct': len(group),
+            'planned_pct': len(group), 'executed_stable_pct': len(passed),
+            'held_mujoco_pct': judged('held_mujoco'),
+            'protocol_mujoco_pct': judged('protocol_held_mujoco'),
+            'engines_agree_pct': sum('held_mujoco' in r and 'held_reason' in r for r in group)}
+
+
 def summarise(records, objects, radii, methods) -> list[dict]:
+    """One row per object, radius and method: the table's columns (:data:`COLUMNS`), and under
+    ``'counts'`` the n of each percentage."""
     rows = []
     for o in objects:
         for rn in radii:
@@ -66,6 +85,7 @@ def summarise(records, objects, radii, methods) -> list[dict]:
                     'completed_contacts': (100 * (1 - np.mean(
                         [r.get('observed_contacts', 3) / 3 for r in passed])) if passed
                         else None),
+                    'counts': _counts(group, passed),
                 })
     return rows
 
@@ -85,10 +105,20 @@ COLUMNS = [('object', 'Object'), ('radius', 'r'), ('method', 'method'), ('units'
            ('completed_contacts', 'contacts on completed surface %')]
 
 
-def _cell(key, value) -> str:
+def percent_cell(value: float, n: int | None) -> str:
+    """``'75 (53–89)'``: a percentage of ``n`` and its 95 % Wilson interval; the bare
+    percentage when n is unknown (0 or None)."""
+    if not n:
+        return f'{value:.0f}'
+    return f'{value:.0f} ({wilson_interval(round(value * n / 100), n).percent()})'
+
+
+def _cell(key, value, n=None) -> str:
     if value is None:
         return '–'
-    if key.endswith('_pct') or key == 'completed_contacts':
+    if key.endswith('_pct'):
+        return percent_cell(value, n)
+    if key == 'completed_contacts':  # a share of contacts, three to a grasp: not independent
         return f'{value:.0f}'
     if key in ('time_per_round', 'time_to_grasp', 'prepare_time'):
         return f'{value:.2f} s'
@@ -102,10 +132,14 @@ def _cell(key, value) -> str:
 
 
 def markdown_table(rows) -> str:
+    """The rows of :func:`summarise` as a Markdown table, each percentage with its 95 % Wilson
+    interval."""
     lines = ['| ' + ' | '.join(title for _, title in COLUMNS) + ' |',
              '|' + '---|' * len(COLUMNS)]
     for row in rows:
-        lines.append('| ' + ' | '.join(_cell(k, row[k]) for k, _ in COLUMNS) + ' |')
+        counts = row.get('counts', {})
+        lines.append('| ' + ' | '.join(_cell(k, row[k], counts.get(k)) for k, _ in COLUMNS)
+                     + ' |')
     return '\n'.join(lines) + '\n'
 
 

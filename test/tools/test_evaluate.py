@@ -100,6 +100,10 @@ def test_evaluations_over_all_runs_count_a_failure_as_not_reached():
     assert flat['evaluations_all_runs'] == float('inf')
     table = markdown_table([hfts, flat])
     assert '| 700 |' in table and '| not reached |' in table
+    # each share of runs with its n's 95 % Wilson interval: 2 of 3 and 1 of 3 stable
+    assert hfts['counts']['stable_pct'] == 3 and hfts['counts']['executed_stable_pct'] == 2
+    hfts_row, flat_row = table.splitlines()[2:]
+    assert hfts_row.split(' | ')[4] == '67 (21–94)' and flat_row.split(' | ')[4] == '33 (6–79)'
 
 
 def test_a_one_view_evaluation_plans_on_the_chosen_view(tmp_path, manifold):
