@@ -26,7 +26,7 @@ _SUPPORT_SPACING = 0.004
 #: A mirror plane this consistent with the view (its share of contradicting mirrored points
 #: below this) is trusted alone; otherwise the shadow hypothesis is kept beside it, and a
 #: grasp must hold under both. Kept beside every mirror completion, it took Stable on
-#: segmented views of the six built-ins from 96 % to 18 % (docs/results.md): the two disagree
+#: segmented views of five built-ins from 95 % to 25 % (docs/results.md): the two disagree
 #: on most of the hidden side, where the mirror's is the better guess.
 _MIRROR_TRUSTED = 0.2
 
