@@ -335,7 +335,9 @@ class PlanWorker:
         try:
             for item in job.views:
                 if item.cloud is None and item.message is not None:  # a request's cloud
-                    self.convert(item, item.message)
+                    # its age was judged when it was submitted, not after its wait here
+                    convert_cloud(item, item.message, dict(settings, max_cloud_age=0.0),
+                                  self._now_ns())
                     item.message = None
                     if item.refusal:
                         return Answer(item.refusal_code, f'cloud refused: {item.refusal}',

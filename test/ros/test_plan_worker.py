@@ -226,3 +226,20 @@ def test_without_track_grasps_every_automatic_plan_is_new(manifold):
         assert 'round' in reply.message
     finally:
         assert worker.stop()
+
+
+def test_a_request_cloud_fresh_when_asked_is_planned_however_long_it_waits(
+        manifold, bunny_partial_view):
+    now = [100 * 10 ** 9]
+    worker = make_worker(manifold, now_ns=lambda: now[0], max_cloud_age=5.0)
+    try:
+        first, second = Waiter(Future()), Waiter(Future())
+        worker.submit(first, view_message(bunny_partial_view, 100))
+        assert wait_for(lambda: worker._board.running is not None)
+        worker.submit(second, view_message(bunny_partial_view, 101))  # queued behind it
+        now[0] = 160 * 10 ** 9  # a minute later, before the second is converted
+        assert first.future.result(120.0).reason == OK
+        reply = second.future.result(120.0)
+        assert reply.reason == OK and reply.header.stamp.sec == 101, reply.message
+    finally:
+        assert worker.stop()
