@@ -92,8 +92,8 @@ def main():
                                  organized_shape=view.points.shape[:2]))
     manifold = load_or_build_manifold()
     rows = [stream(manifold, packed, args.seconds, args.rate, track) for track in (True, False)]
-    print(f'| track_grasps | clouds received | plans and re-validations | dropped | '
-          f'grasps published | per second | same grasp as the one before |')
+    print('| track_grasps | clouds received | plans and re-validations | dropped | '
+          'grasps published | per second | same grasp as the one before |')
     print('|---|---|---|---|---|---|---|')
     for row in rows:
         share = row['same'] / row['publications'] if row['publications'] else float('nan')
