@@ -23,6 +23,7 @@ from typing import Callable
 from fingertip_grasp_ros.core.geometry.transform_buffer import RigidTransform, TransformError
 from fingertip_grasp_ros.core.planner import GraspPlanner
 from fingertip_grasp_ros.core.planner_config import PlannerConfig
+from fingertip_grasp_ros.core.stopping import PlanningStopped
 from fingertip_grasp_ros.core.planner_results import PlanResult
 from fingertip_grasp_ros.core.planner_tracking import GraspTracker
 from fingertip_grasp_ros.ros.answers import (
@@ -36,6 +37,9 @@ from fingertip_grasp_ros.ros.plan_jobs import (
     reason_name, result_reason)
 from fingertip_grasp_ros.ros.stamps import stamp_ns, stamp_text
 
+#: The planner's stages before its rounds, at whose start a cancelled plan stops.
+PREPARATION_STAGES = frozenset({'depth', 'scene', 'normals', 'completion', 'fingertip_space',
+                                'hierarchy', 'surface'})
 #: Settings a plan's result depends on besides the planner's configuration.
 PLAN_SETTINGS = ('sensor_frame', 'viewpoint', 'target_frame', 'fuse_clouds', 'up_frame')
 COUNTERS = ('received', 'rejected', 'dropped', 'preempted', 'planned', 'published', 'failed')
@@ -54,14 +58,10 @@ class PlanWorker:
         ``lookup(target, source, stamp_ns, wait)``: the RigidTransform from ``source`` to
         ``target`` at ``stamp_ns`` (0: the latest), waiting up to ``wait`` s; raises
         TransformError.
-    publish : callable
-        ``publish(Publication)`` for every successful plan.
-    log : callable
-        ``log(level, text)`` with level 'info', 'warning' or 'error'.
-    now_ns : callable
-        The node clock's time, nanoseconds (for ``max_cloud_age``).
-    wake : callable, optional
-        Called after a waiter's future was completed from another thread.
+    publish, log, now_ns, wake : callable
+        ``publish(Publication)`` for each successful plan; ``log(level, text)``, level 'info',
+        'warning' or 'error'; ``now_ns()``, the node clock in ns (``max_cloud_age``);
+        ``wake()`` after a waiter's future was completed from another thread.
     topic : str
         The cloud topic's name, for the NO_CLOUD answer.
     """
@@ -273,15 +273,12 @@ class PlanWorker:
             w.target_frame for w in waiters}, frame, self._lookup, settings['transform_timeout'])
         if settings['target_frame'] in problems:
             return [problems[settings['target_frame']]]
-        for waiter in waiters:
-            if waiter.target_frame in problems:
-                with self._lock:
-                    if waiter in job.waiters:
-                        job.waiters.remove(waiter)
-                self.complete(waiter, Reply(
-                    False, NO_TRANSFORM, f"no transform from '{frame}' to "
-                                         f"'{waiter.target_frame}': "
-                                         f'{problems[waiter.target_frame]}', job.header))
+        for waiter in (w for w in waiters if w.target_frame in problems):
+            with self._lock:
+                job.waiters = [w for w in job.waiters if w is not waiter]
+            self.complete(waiter, Reply(False, NO_TRANSFORM, f"no transform from '{frame}' to '"
+                                        f"{waiter.target_frame}': "
+                                        f'{problems[waiter.target_frame]}', job.header))
         return []
 
     # -- the worker --------------------------------------------------------------------------
@@ -315,6 +312,8 @@ class PlanWorker:
 
     def _progress(self, job):
         def report(stage, rounds, best_quality):
+            if stage in PREPARATION_STAGES and job.cancel.is_set():
+                raise PlanningStopped('cancelled')  # a request preempts a preparation too
             job.progress = (stage, rounds, best_quality)
             with self._lock:
                 targets = [w.feedback for w in job.waiters if w.feedback is not None]
@@ -363,6 +362,10 @@ class PlanWorker:
                           progress=self._progress(job))
         except Refusal as refusal:
             return Answer(refusal.code, refusal.message, header, times=times)
+        except PlanningStopped:  # in a preparation stage
+            return Answer(SHUTTING_DOWN if self.stopping.is_set() else CANCELLED, (
+                'preempted by a request' if job.preempted else 'cancelled') +
+                ' while its cloud was being prepared', header, times=times)
         except Exception as error:  # noqa: BLE001 - the worker must outlive any failure
             return self._planner_error(job, error, times)
         self._count('planned')

@@ -14,7 +14,7 @@ from fingertip_grasp_ros.ros import bags
 from fingertip_grasp_ros.ros.parameters import NODE_PARAMETERS
 from fingertip_grasp_ros.ros.plan_jobs import (
     CANCELLED, CLOUD_REFUSED, NO_TRANSFORM, OK, STALE_CLOUD, Waiter)
-from fingertip_grasp_ros.ros.plan_worker import PlanWorker
+from fingertip_grasp_ros.ros.plan_worker import PREPARATION_STAGES, PlanWorker
 from fingertip_grasp_ros.ros.stamps import stamp_ns
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.tabletop import TabletopScene
@@ -78,6 +78,23 @@ def test_a_request_preempts_an_automatic_plan_which_then_resumes(manifold, bunny
         assert worker.counters['preempted'] == 1
         # The automatic plan of the newest cloud starts again once the request is answered.
         assert wait_for(lambda: automatic_plan_searching(worker, 10), 60.0)
+    finally:
+        assert worker.stop()
+
+
+def test_a_request_preempts_an_automatic_plan_still_preparing_its_cloud(
+        manifold, bunny_partial_view):
+    worker = make_worker(manifold, PlannerConfig(friction=1.0, min_quality=0.99,
+                                                 max_rounds=10000, time_budget=600.0),
+                         auto_plan=True)
+    try:
+        worker.receive(view_message(bunny_partial_view, 70))
+        assert wait_for(lambda: worker._board.running is not None and
+                        worker._board.running.progress[0] in PREPARATION_STAGES, 60.0)
+        reply = ask(worker, three_points(71))
+        assert reply.reason == CLOUD_REFUSED and reply.header.stamp.sec == 71, reply.message
+        # Stopped at its next stage, before any round: the planner never returned a plan.
+        assert worker.counters['preempted'] == 1 and worker.counters['planned'] == 0
     finally:
         assert worker.stop()
 
