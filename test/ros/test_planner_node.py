@@ -108,7 +108,10 @@ def test_plans_on_request_and_publishes_latched_results(node, client_node,
     preshape = received['grasp/preshape']
     assert list(preshape.name) == list(JOINT_NAMES) and preshape.header.stamp == stamp
     flexions = [JOINT_NAMES.index(f'{f}_proximal_joint') for f in ('f1', 'f2', 'f3')]
-    assert np.all(np.array(preshape.position)[flexions] < np.array(joints.position)[flexions])
+    # the fingers close from the pre-shape: none ends more open; one that touched the object
+    # right where it was opened to has not moved
+    opened, closed = np.array(preshape.position)[flexions], np.array(joints.position)[flexions]
+    assert np.all(opened <= closed) and np.any(opened < closed)
     markers = received['grasp/markers'].markers
     namespaces = {m.ns for m in markers}
     assert {'contacts', 'friction_cones', 'fingertip_units', 'hand'} <= namespaces
