@@ -4,6 +4,7 @@ local Ray cluster of two workers, one of whose workers is killed while it runs a
 Prints one JSON object with what the test checks."""
 import json
 import os
+import shutil
 import signal
 import sys
 import tempfile
@@ -77,8 +78,8 @@ def main(out: str) -> None:
                       max_rounds=8)
     evaluate(out_dir=os.path.join(out, 'evaluate_local'), backend=LocalBackend(2), **evaluation)
 
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
-             _temp_dir=tempfile.mkdtemp(prefix='ray', dir='/tmp'))
+    ray_files = tempfile.mkdtemp(prefix='ray', dir='/tmp')  # short: Ray's socket paths
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, _temp_dir=ray_files)
     report['ray_node_address'] = ray.nodes()[0]['NodeManagerAddress']
     killed, stop = {}, threading.Event()
     killer = threading.Thread(target=kill_a_busy_worker, args=(killed, stop))
@@ -93,6 +94,7 @@ def main(out: str) -> None:
     report['ray_written'] = list(on_ray.written)
     evaluate(out_dir=os.path.join(out, 'evaluate_ray'), backend=RayBackend(), **evaluation)
     ray.shutdown()
+    shutil.rmtree(ray_files, ignore_errors=True)  # the session's logs and sockets
     report['local_rows'] = dataset_rows(os.path.join(out, 'local'))
     report['ray_rows'] = dataset_rows(os.path.join(out, 'ray'))
     report['evaluate_local'] = _read_records(os.path.join(out, 'evaluate_local', 'runs.jsonl'))
