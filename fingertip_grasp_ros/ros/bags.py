@@ -57,6 +57,16 @@ class BagCloud:
     error: str = ''
 
 
+def _raise_if_interrupted(error: BaseException) -> None:
+    """Raise the KeyboardInterrupt that ``error`` carries: Ctrl-C during rclpy's (pybind11)
+    deserialisation comes out as a TypeError caused by it, which a skip-the-bad-message
+    handler would otherwise swallow and play on."""
+    while error is not None:
+        if isinstance(error, KeyboardInterrupt):
+            raise KeyboardInterrupt from None
+        error = error.__cause__ or error.__context__
+
+
 def cloud_topic(reader: Reader, topic: str | None) -> str:
     """The PointCloud2 topic to use: ``topic``, or the only one in the bag."""
     clouds = sorted({c.topic for c in reader.connections if c.msgtype == CLOUD_TYPE})
@@ -105,6 +115,7 @@ def read_transforms(reader: Reader, topic: str = '/tf'):
         try:
             message = typestore.deserialize_cdr(raw, connection.msgtype)
         except Exception as error:  # a broken transform message: skip it, keep reading
+            _raise_if_interrupted(error)
             _log.warning('%s: a %s message does not deserialise: %s', reader.path, topic, error)
             continue
         for item in message.transforms:
@@ -126,6 +137,7 @@ def read_clouds(reader: Reader, topic: str):
         except StopIteration:
             return
         except Exception as error:  # a truncated file: report and stop reading
+            _raise_if_interrupted(error)
             yield BagCloud(index, 0, None, f'storage error after message {index}: {error}')
             return
         try:
@@ -134,6 +146,7 @@ def read_clouds(reader: Reader, topic: str):
             message = deserialize_message(bytes(raw), PointCloud2)
             yield BagCloud(index, timestamp, message)
         except Exception as error:
+            _raise_if_interrupted(error)
             yield BagCloud(index, timestamp, None, f'does not deserialise: {error}')
         index += 1
 

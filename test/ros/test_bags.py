@@ -260,3 +260,18 @@ def test_publish_with_clock_keeps_the_recorded_stamps_and_publishes_bag_time(
     assert {c.header.stamp.sec * 10 ** 9 + c.header.stamp.nanosec for c in clouds} <= recorded
     clock_ns = [c.clock.sec * 10 ** 9 + c.clock.nanosec for c in clocks]
     assert all(start - 10 ** 9 <= t <= start + 2 * 10 ** 9 for t in clock_ns), clock_ns[:5]
+
+
+def test_ctrl_c_inside_deserialisation_is_not_taken_for_a_bad_message():
+    # pybind11 turns a KeyboardInterrupt raised during rclpy's deserialisation into a
+    # TypeError caused by it; a reader that skips bad messages must still stop.
+    from fingertip_grasp_ros.ros.bags import _raise_if_interrupted
+    try:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as interrupt:
+            raise TypeError('Unable to convert function return value') from interrupt
+    except TypeError as error:
+        with pytest.raises(KeyboardInterrupt):
+            _raise_if_interrupted(error)
+    _raise_if_interrupted(ValueError('a truly bad message'))  # nothing to raise

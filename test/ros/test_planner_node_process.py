@@ -166,8 +166,8 @@ def test_organised_clouds_played_from_a_bag_reach_the_node_and_are_fresh(
     # Organised 640x480 frames (3.7 MB each), recorded long ago.
     record_scan(load_object('bunny'), bag, 3, organized=True, rng=np.random.default_rng(0),
                 start_ns=1_600_000_000 * 10 ** 9)
-    process = start_node('-p', 'auto_plan:=false', '-p', 'max_cloud_age:=30.0',
-                         '-r', 'points:=/camera/depth/points')
+    # No remap: replay --publish plays on the node's own `points`.
+    process = start_node('-p', 'auto_plan:=false', '-p', 'max_cloud_age:=30.0')
     try:
         client = spin(rclpy.create_node('test_bag_caller', context=ros_context))
         service = client.create_client(Trigger, '/plan_grasp')
