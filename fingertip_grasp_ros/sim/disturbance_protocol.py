@@ -12,7 +12,7 @@ each of the six directions +-x, +-y, +-z of the object frame, from a fresh start
 3. *squeeze*: DexGraspBench drives the fingers on to a "squeeze pose" beyond the grasp that
    BODex plans so that its position controllers press with the planned contact forces; the
    Barrett presses with its stall torques instead, so here the fingers close on towards their
-   limits under the drive's torque caps (:class:`~fingertip_grasp_ros.sim.grasp_scene.
+   limits under the drive's torque caps (:class:`~fingertip_grasp_ros.sim.finger_drive.
    FingerDrive`) for 0.4 s;
 4. a force of ``force_per_kg`` (10) N per kg of the object's mass is applied at its centre of
    mass along the direction for 2 s, the fingers still pressing.
@@ -30,8 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh
-from fingertip_grasp_ros.sim.grasp_scene import (
-    BH8_282_DRIVE, ContactPhysics, FingerDrive, GraspScene, turned_degrees)
+from fingertip_grasp_ros.sim.contact_physics import ContactPhysics, turned_degrees
+from fingertip_grasp_ros.sim.finger_drive import BH8_282_DRIVE, FingerDrive
+from fingertip_grasp_ros.sim.grasp_scene import GraspScene
 
 #: -x, +x, -y, +y, -z, +z: the loads of DexGraspBench, in its order.
 DIRECTIONS = np.array([[-1.0, 0, 0], [1.0, 0, 0], [0, -1.0, 0], [0, 1.0, 0], [0, 0, -1.0],
@@ -128,7 +129,7 @@ def disturbance_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *
     physics : ContactPhysics
     drive : FingerDrive
         How the fingers squeeze; default the BH8-282's
-        (:data:`~fingertip_grasp_ros.sim.grasp_scene.BH8_282_DRIVE`).
+        (:data:`~fingertip_grasp_ros.sim.finger_drive.BH8_282_DRIVE`).
     force_per_kg : float
         N per kg of the object's mass.
     seconds : float
@@ -136,7 +137,7 @@ def disturbance_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *
     translation_tolerance, rotation_tolerance : float
         Metres and degrees from the initial pose.
     centre_of_mass : array-like, shape (3,), optional
-        Object frame; default :func:`~fingertip_grasp_ros.sim.grasp_scene.mass_properties`'.
+        Object frame; default :func:`~fingertip_grasp_ros.sim.contact_physics.mass_properties`'.
     scene_type : type
         The engine's scene, as in :func:`~fingertip_grasp_ros.sim.held.held_test`.
     """

@@ -13,18 +13,8 @@ Two things decide what the physics says and are parameters here rather than cons
 
 * :class:`ContactPhysics`: the contact and solver settings (friction, torsional friction, time
   step, solver iterations, contact stiffness).
-* :class:`FingerDrive`: how the fingers close and press. ``'independent'`` drives every flexion
-  joint by its own position-controlled motor towards its closed limit, capped at the joint's
-  effort (what the hold test did first). ``'torque_switch'`` drives each finger as the
-  BH8-282's one motor and TorqueSwitch do: proximal and distal close together (distal =
-  proximal / 3) until the proximal joint's torque passes the breakaway torque; then the
-  proximal joint stays where it is (its worm drive is not backdrivable) and only the distal
-  joint closes, pressing with at most its stall torque. With ``lock_when_stalled`` a stalled
-  distal joint is held where it stopped too (the worm holds it with the motor off); a held
-  joint resists up to ``locked_effort``. With ``non_backdrivable`` the worm drives are
-  modelled as ratchets: a flexion joint's lower limit follows it as it closes, so no load can
-  open it again, while the distal motor keeps pressing with its stall torque; the proximal
-  joint, once it has let go, is held both ways.
+* :class:`~fingertip_grasp_ros.sim.finger_drive.FingerDrive`: how the fingers close and press
+  (one motor and TorqueSwitch a finger, worm drives; see that module).
 
 Gravity, the hand's acceleration and external forces are applied by the caller through
 :meth:`GraspScene.step`. Frames: everything in the object frame of the grasp (the palm pose is
@@ -32,10 +22,7 @@ given in it), which is the world frame of the scene.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
-from scipy.spatial import ConvexHull
 
 from fingertip_grasp_ros.core.hand.bullet import pybullet
 from fingertip_grasp_ros.core.hand.barrett import (
@@ -43,144 +30,9 @@ from fingertip_grasp_ros.core.hand.barrett import (
     coupled_joints, preshape_joints)
 from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh
 from fingertip_grasp_ros.core.hand.urdf import default_urdf_path
+from fingertip_grasp_ros.sim.contact_physics import ContactPhysics, mass_properties
 from fingertip_grasp_ros.sim.convex_pieces import convex_decomposition
-
-DRIVE_MODELS = ('independent', 'torque_switch')
-#: Seconds the proximal joint's torque must stay above the breakaway torque for the
-#: TorqueSwitch to let go.
-_BREAKAWAY_SECONDS = 0.01
-
-
-@dataclass(frozen=True)
-class ContactPhysics:
-    """pybullet's contact and solver settings for a grasp scene.
-
-    Attributes
-    ----------
-    friction : float
-        Coulomb coefficient between hand and object (bullet multiplies the two bodies'
-        coefficients; the hand's are set to 1, so this is the pair's).
-    spinning_friction : float
-        Torsional friction (m) on the object: bullet's combined value is this times the
-        hand's lateral friction (1), and a contact resists turning about its normal with up to
-        this times the normal force. 0.001 m is a contact patch of about 3 mm radius at
-        mu = 0.5 (the torsional limit of a uniformly pressed disc of radius a is 2/3 mu a).
-    rolling_friction : float
-        Rolling friction (m) on the object, bullet's default 0.
-    restitution : float
-        On the object; bullet's default 0.
-    time_step : float
-        Seconds per step.
-    solver_iterations : int
-        Too few let the contacts overpower the light distal links' motors and the worm
-        drives' locks; 1000 gives the verdicts of 3000 iterations and of 1 ms steps
-        (docs/hold.md).
-    contact_stiffness, contact_damping : float, optional
-        N/m and N s/m of the object's contacts; None keeps bullet's rigid contacts corrected
-        by ERP (pybullet's contact ERP is 0.08).
-    """
-
-    friction: float = 0.5
-    spinning_friction: float = 0.001
-    rolling_friction: float = 0.0
-    restitution: float = 0.0
-    time_step: float = 1.0 / 240.0
-    solver_iterations: int = 1000
-    contact_stiffness: float | None = None
-    contact_damping: float | None = None
-
-    def __post_init__(self):
-        if not self.friction >= 0:
-            raise ValueError(f'friction must be >= 0, got {self.friction}')
-        if not 0 < self.time_step <= 0.05:
-            raise ValueError(f'time_step must be in (0, 0.05] s, got {self.time_step}')
-        if self.solver_iterations < 1:
-            raise ValueError(f'solver_iterations must be >= 1, got {self.solver_iterations}')
-        if (self.contact_stiffness is None) != (self.contact_damping is None):
-            raise ValueError('give contact_stiffness and contact_damping together')
-
-
-@dataclass(frozen=True)
-class FingerDrive:
-    """How the simulated fingers close and press (see the module docstring).
-
-    Attributes
-    ----------
-    model : str
-        ``'independent'`` or ``'torque_switch'``.
-    proximal_effort, distal_effort : float, optional
-        Stall torques (N m) of the flexion joints; None takes the URDF's efforts.
-    spread_effort : float, optional
-        What holds the spread at its planned angle (N m); None: 10 times the URDF's.
-    breakaway_torque : float
-        ``'torque_switch'``: proximal joint torque (N m) at which the TorqueSwitch lets go of
-        the proximal link (GraspIt!'s Barrett model: 0.5 N m).
-    locked_effort : float, optional
-        ``'torque_switch'``: the torque (N m) a joint that the worm drive holds resists;
-        None takes the URDF's effort.
-    lock_when_stalled : bool
-        ``'torque_switch'``: hold a stalled distal joint where it stopped.
-    non_backdrivable : bool
-        ``'torque_switch'``: no load opens a flexion joint (worm drives), see the module
-        docstring.
-    closing_speed : float
-        rad/s of the proximal joints while they close (the distal at a third of it).
-    """
-
-    model: str = 'independent'
-    proximal_effort: float | None = None
-    distal_effort: float | None = None
-    spread_effort: float | None = None
-    breakaway_torque: float = 0.5
-    locked_effort: float | None = None
-    lock_when_stalled: bool = False
-    non_backdrivable: bool = False
-    closing_speed: float = 1.0
-
-    def __post_init__(self):
-        if self.model not in DRIVE_MODELS:
-            raise ValueError(f'model must be one of {DRIVE_MODELS}, got {self.model!r}')
-        for name in ('proximal_effort', 'distal_effort', 'spread_effort', 'locked_effort'):
-            value = getattr(self, name)
-            if value is not None and not value > 0:
-                raise ValueError(f'{name} must be > 0, got {value}')
-        if not self.breakaway_torque > 0:
-            raise ValueError(f'breakaway_torque must be > 0, got {self.breakaway_torque}')
-
-
-#: The BH8-282 closing in a fingertip grasp (docs/hold.md): the TorqueSwitch lets go of the
-#: proximal link, the distal presses with its 1 N m stall torque (Barrett: 20 N at 5 cm), the
-#: proximal with 2 N m until it lets go, and the worm drives do not backdrive.
-BH8_282_DRIVE = FingerDrive(model='torque_switch', proximal_effort=2.0, distal_effort=1.0,
-                            non_backdrivable=True)
-
-
-def turned_degrees(quat_from, quat_to) -> float:
-    """Degrees between two orientations (x, y, z, w)."""
-    dot = abs(float(np.dot(quat_from, quat_to)))
-    return float(np.degrees(2 * np.arccos(min(dot, 1.0))))
-
-
-def mass_properties(mesh: TriangleMesh, density: float) -> tuple[float, np.ndarray]:
-    """The object's mass (kg) over its convex hull at ``density`` (kg/m^3), and its centre of
-    mass (3,) in the object frame: the centroid of the solid the mesh encloses, or of the hull
-    when the mesh encloses no volume (an open or inconsistently wound surface)."""
-    hull = ConvexHull(mesh.vertices)
-    mass = float(density * hull.volume)
-    a, b, c = (mesh.vertices[mesh.triangles[:, k]] for k in range(3))
-    signed = np.einsum('ij,ij->i', a, np.cross(b, c))  # 6 x tetrahedron volumes
-    if abs(signed.sum()) / 6 > 0.5 * hull.volume:
-        centre = (signed[:, None] * (a + b + c)).sum(axis=0) / (4 * signed.sum())
-    else:
-        points = hull.points[hull.vertices]
-        origin = points.mean(axis=0)
-        tetra = [(origin, hull.points[s[0]], hull.points[s[1]], hull.points[s[2]])
-                 for s in hull.simplices]
-        volumes = np.array([abs(np.dot(p1 - p0, np.cross(p2 - p0, p3 - p0)))
-                            for p0, p1, p2, p3 in tetra])
-        centroids = np.array([(p0 + p1 + p2 + p3) / 4 for p0, p1, p2, p3 in tetra])
-        centre = (volumes[:, None] * centroids).sum(axis=0) / volumes.sum()
-    return mass, np.asarray(centre, dtype=float)
+from fingertip_grasp_ros.sim.finger_drive import BREAKAWAY_SECONDS, FingerDrive
 
 
 class GraspScene:
@@ -380,7 +232,7 @@ class GraspScene:
                 # 0.8 N m at 2 kHz)
                 over = abs(tau_p) > self.drive.breakaway_torque
                 self._over_breakaway[k] = self._over_breakaway[k] + 1 if over else 0
-                if (self._over_breakaway[k] * self.physics.time_step >= _BREAKAWAY_SECONDS
+                if (self._over_breakaway[k] * self.physics.time_step >= BREAKAWAY_SECONDS
                         or q_p >= PROXIMAL_LIMITS[1] - 1e-3):
                     self._breakaway[k] = True
                     self._motor(proximal, q_p, self._locked_effort(p_name), speed)

@@ -3,7 +3,7 @@
 The planned grasp is replayed with dynamics (:class:`~fingertip_grasp_ros.sim.grasp_scene.
 GraspScene`): the object, a free rigid body, rests on a support while the hand, fixed at the
 planned pose with the planned pre-shape, closes its fingers under position control capped at
-their stall torques (:class:`~fingertip_grasp_ros.sim.grasp_scene.FingerDrive`), so they stall
+their stall torques (:class:`~fingertip_grasp_ros.sim.finger_drive.FingerDrive`), so they stall
 on the object and press with at most that torque. Then the support goes, gravity comes on,
 the hand lifts the object by ``lift`` metres, and shakes it along x, y and z in turn
 (sinusoids with a peak acceleration of ``shake_g`` g). The hand itself stays put: for a hand
@@ -29,8 +29,9 @@ import numpy as np
 
 from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh
 from fingertip_grasp_ros.core.grasp.disturbance import GRAVITY
-from fingertip_grasp_ros.sim.grasp_scene import (
-    BH8_282_DRIVE, ContactPhysics, FingerDrive, GraspScene, turned_degrees)
+from fingertip_grasp_ros.sim.contact_physics import ContactPhysics, turned_degrees
+from fingertip_grasp_ros.sim.finger_drive import BH8_282_DRIVE, FingerDrive
+from fingertip_grasp_ros.sim.grasp_scene import GraspScene
 
 #: The phases of the test, in order (on a table, a hand in the table fails in phase 'table',
 #: between 'close' and 'release').
@@ -141,7 +142,7 @@ def held_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *,
         Contact and solver settings; default ``ContactPhysics(friction=friction)``.
     drive : FingerDrive
         How the fingers close and press: by default as the BH8-282 does
-        (:data:`~fingertip_grasp_ros.sim.grasp_scene.BH8_282_DRIVE`: one motor a finger
+        (:data:`~fingertip_grasp_ros.sim.finger_drive.BH8_282_DRIVE`: one motor a finger
         through the TorqueSwitch, the fingertip pressing after the inner link lets go, worm
         drives that do not backdrive). ``FingerDrive()`` drives every flexion joint by its own
         motor at the URDF's effort, a squeeze no hand applies (docs/hold.md).

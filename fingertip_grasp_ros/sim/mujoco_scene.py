@@ -9,7 +9,7 @@ pybullet scene, so :func:`~fingertip_grasp_ros.sim.held.held_test` and
 * the hand: our URDF (``urdf/barrett_hand.urdf``) compiled by MuJoCo's URDF import into an
   MJCF model (:func:`~fingertip_grasp_ros.sim.mujoco_hand.hand_spec`), palm fixed at the
   planned pose; its links do not collide with each other (pybullet's default);
-* the drive: :class:`~fingertip_grasp_ros.sim.grasp_scene.FingerDrive` (by default the
+* the drive: :class:`~fingertip_grasp_ros.sim.finger_drive.FingerDrive` (by default the
   BH8-282's TorqueSwitch, 2 / 1 N m stall torques, worm drives that do not backdrive),
   run by the same control update each step, with MuJoCo position actuators capped at the
   stall torques and the ratchets as moving joint limits;
@@ -30,12 +30,10 @@ from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh
 from fingertip_grasp_ros.core.hand.barrett import (
     DISTAL_LIMITS, DISTAL_RATIO, FINGERS, FINGERTIP_LINKS, JOINT_NAMES, PROXIMAL_LIMITS,
     coupled_joints, preshape_joints)
-from fingertip_grasp_ros.sim.grasp_scene import FingerDrive, mass_properties
+from fingertip_grasp_ros.sim.contact_physics import mass_properties
+from fingertip_grasp_ros.sim.finger_drive import BREAKAWAY_SECONDS, FingerDrive
 from fingertip_grasp_ros.sim.mujoco_hand import (
     HAND_URDF_EFFORTS, MujocoPhysics, build_grasp_model, require_mujoco)
-
-#: Seconds the proximal actuator's torque must stay above the breakaway torque (as pybullet).
-_BREAKAWAY_SECONDS = 0.01
 
 
 class MujocoGraspScene:
@@ -169,7 +167,7 @@ class MujocoGraspScene:
             if not self._breakaway[k]:
                 over = abs(tau_p) > self.drive.breakaway_torque
                 self._over_breakaway[k] = self._over_breakaway[k] + 1 if over else 0
-                if (self._over_breakaway[k] * self.physics.time_step >= _BREAKAWAY_SECONDS
+                if (self._over_breakaway[k] * self.physics.time_step >= BREAKAWAY_SECONDS
                         or q_p >= PROXIMAL_LIMITS[1] - 1e-3):
                     self._breakaway[k] = True
                     self._target(proximal, q_p)

@@ -66,7 +66,7 @@ def hand_qpos(position, quat_xyzw, joint_positions) -> np.ndarray:
 
 
 def _write_object(folder: str, mesh) -> None:
-    from fingertip_grasp_ros.sim.grasp_scene import mass_properties
+    from fingertip_grasp_ros.sim.contact_physics import mass_properties
     from fingertip_grasp_ros.sim.mujoco_hand import convex_pieces
 
     os.makedirs(os.path.join(folder, 'info'), exist_ok=True)

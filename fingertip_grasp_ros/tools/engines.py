@@ -48,7 +48,7 @@ def judge_physics(engine: str, mesh, joint_positions, preshape_positions, positi
     """
     if engine == 'pybullet':
         from fingertip_grasp_ros.sim.disturbance_protocol import disturbance_test
-        from fingertip_grasp_ros.sim.grasp_scene import ContactPhysics
+        from fingertip_grasp_ros.sim.contact_physics import ContactPhysics
         from fingertip_grasp_ros.sim.held import held_test
         physics = ContactPhysics(friction=friction)
     elif engine == 'mujoco':

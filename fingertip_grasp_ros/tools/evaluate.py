@@ -115,7 +115,7 @@ def run_task(task: Task) -> dict:
     """Scan, plan, execute and judge one run; a JSON-ready record."""
     from fingertip_grasp_ros.sim.execute import contact_tolerance, execute_grasp
     from fingertip_grasp_ros.sim.disturbance_protocol import disturbance_test
-    from fingertip_grasp_ros.sim.grasp_scene import ContactPhysics
+    from fingertip_grasp_ros.sim.contact_physics import ContactPhysics
     from fingertip_grasp_ros.sim.held import held_test
     from fingertip_grasp_ros.tools.engines import judge_physics
     from fingertip_grasp_ros.tools.evaluation_scans import scan_for, up_error_deg

@@ -7,8 +7,9 @@ import pytest
 from fingertip_grasp_ros.core.hand.barrett import DISTAL_LIMITS
 from fingertip_grasp_ros.core.geometry.mesh import make_box
 from fingertip_grasp_ros.sim.disturbance_protocol import DIRECTION_NAMES, disturbance_test
-from fingertip_grasp_ros.sim.grasp_scene import (
-    ContactPhysics, FingerDrive, GraspScene, mass_properties)
+from fingertip_grasp_ros.sim.contact_physics import ContactPhysics, mass_properties
+from fingertip_grasp_ros.sim.finger_drive import FingerDrive
+from fingertip_grasp_ros.sim.grasp_scene import GraspScene
 from fingertip_grasp_ros.sim.held import PHASES, held_test
 from fingertip_grasp_ros.sim.objects import load_object
 

@@ -7,7 +7,8 @@ mujoco = pytest.importorskip('mujoco', reason='mujoco is not installed (pip inst
                              'requirements-cluster.txt): the MuJoCo judge is not tested')
 
 from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES  # noqa: E402
-from fingertip_grasp_ros.sim.grasp_scene import BH8_282_DRIVE, ContactPhysics  # noqa: E402
+from fingertip_grasp_ros.sim.contact_physics import ContactPhysics  # noqa: E402
+from fingertip_grasp_ros.sim.finger_drive import BH8_282_DRIVE
 from fingertip_grasp_ros.sim.held import held_test  # noqa: E402
 from fingertip_grasp_ros.sim.mujoco_hand import (  # noqa: E402
     MujocoPhysics, convex_pieces, hand_mjcf)
