@@ -210,3 +210,17 @@ def test_relative_imports_are_resolved_as_the_interpreter_does():
                        'from ..geometry.rigid import x\nfrom . import barrett\n')
     assert found >= {'fingertip_grasp_ros.core.geometry.rigid',
                      'fingertip_grasp_ros.core.hand.barrett'}
+
+
+def test_test_modules_share_helpers_only_through_helper_modules():
+    # A test module imported by another runs its tests' module-level set-up twice and ties
+    # the two together; shared helpers live in one helper module per layer.
+    test_dir = PACKAGE_DIR.parent / 'test'
+    offenders = []
+    for path in sorted(test_dir.rglob('test_*.py')):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([alias.name for alias in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ''] if isinstance(node, ast.ImportFrom) else [])
+            offenders += [f'{path.name} imports {name}' for name in names
+                          if name.split('.')[-1].startswith('test_')]
+    assert offenders == []

@@ -20,8 +20,7 @@ from fingertip_grasp_ros.ros.planner_node import RESULT_QOS, PlannerNode
 from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_ros_message
 
 import node_helpers
-from node_helpers import wait_for
-from test_planner_node import PARTIAL_VIEW_PARAMETERS, call, optical_cloud_message
+from node_helpers import PARTIAL_VIEW_PARAMETERS, call, optical_cloud_message, wait_for
 
 
 def make_node(ros_context, spin, *overrides):

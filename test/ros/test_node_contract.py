@@ -19,8 +19,8 @@ from fingertip_grasp_interfaces.srv import PlanGrasp
 from fingertip_grasp_ros.ros.planner_node import RESULT_QOS, PlannerNode
 
 from node_helpers import (
-    call_service, cloud_message, no_z_message, publish_until_received, stamp_text, wait_for)
-from test_planner_node import PARTIAL_VIEW_PARAMETERS, optical_cloud_message
+    PARTIAL_VIEW_PARAMETERS, call_service, cloud_message, no_z_message, optical_cloud_message,
+    publish_until_received, stamp_text, wait_for)
 
 
 def make_node(ros_context, spin, *overrides, auto_plan=False):

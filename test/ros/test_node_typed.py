@@ -25,8 +25,8 @@ from fingertip_grasp_ros.ros.planner_node import PlannerNode
 from fingertip_grasp_ros.ros.tf_listener import TF_QOS, TF_STATIC_QOS
 
 from node_helpers import (
-    call_service, cloud_message, no_z_message, publish_until_received, wait_for)
-from test_planner_node import PARTIAL_VIEW_PARAMETERS, optical_cloud_message
+    PARTIAL_VIEW_PARAMETERS, call_service, cloud_message, no_z_message, optical_cloud_message,
+    publish_until_received, wait_for)
 
 R = PlanGrasp.Response
 

@@ -15,37 +15,7 @@ from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES
 from fingertip_grasp_ros.ros.planner_node import RESULT_QOS, PlannerNode
 from fingertip_grasp_ros.ros.pointcloud2 import pack_cloud, to_ros_message
 
-from node_helpers import wait_for
-
-#: Planner settings for the partial bunny view: with mu = 1 (rubber pads) its grasps take 2-7
-#: rounds, with mu = 0.5 2-25 (a single view offers few opposing normals; README, "Partial
-#: views"), so tests stay quick and far from their limits.
-# max_cloud_age off: the tests' clouds carry made-up stamps (sec=10, 100, ...).
-PARTIAL_VIEW_PARAMETERS = [Parameter('friction', value=1.0), Parameter('max_rounds', value=80),
-                           Parameter('time_budget', value=60.0),
-                           Parameter('plan_timeout', value=90.0), Parameter('seed', value=4),
-                           Parameter('max_cloud_age', value=0.0)]
-
-
-def call(client, timeout=120.0):
-    assert client.wait_for_service(timeout_sec=10.0)
-    future = client.call_async(Trigger.Request())
-    assert wait_for(future.done, timeout), 'no answer from plan_grasp'
-    return future.result()
-
-
-def optical_cloud_message(view, stamp, frame='camera_depth_optical', dense=False):
-    """The view in the camera's optical frame: organised 640x480 with NaN holes, or (dense)
-    only its valid points."""
-    points = view.points_optical().reshape(-1, 3)
-    if dense:
-        message = to_ros_message(pack_cloud(points[np.isfinite(points).all(axis=1)]), frame)
-    else:
-        message = to_ros_message(pack_cloud(points, organized_shape=view.points.shape[:2]),
-                                 frame)
-    message.header.stamp = stamp
-    return message
-
+from node_helpers import PARTIAL_VIEW_PARAMETERS, call, optical_cloud_message, wait_for
 
 @pytest.fixture
 def node(ros_context, spin, manifold):

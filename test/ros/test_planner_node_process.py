@@ -19,8 +19,7 @@ from visualization_msgs.msg import MarkerArray
 from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES
 from fingertip_grasp_ros.ros.planner_node import RESULT_QOS
 
-from node_helpers import wait_for
-from test_planner_node import PARTIAL_VIEW_PARAMETERS, call, optical_cloud_message
+from node_helpers import PARTIAL_VIEW_PARAMETERS, call, optical_cloud_message, wait_for
 
 NODE = Path(sys.executable).with_name('planner_node')
 
@@ -108,17 +107,26 @@ def test_separate_process_plans_a_published_partial_view(node_process, ros_conte
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
 def test_signal_mid_plan_exits_cleanly_within_seconds(manifold, ros_context, spin,
                                                       bunny_partial_view, sig):
-    process = start_node('-p', 'auto_plan:=true')
+    from rclpy.action import ActionClient
+    from fingertip_grasp_interfaces.action import PlanGrasp as PlanGraspAction
+    # No grasp passes Q > 0.99: the plan runs until the signal ends it.
+    process = start_node('-p', 'auto_plan:=false', '-p', 'min_quality:=0.99',
+                         '-p', 'max_rounds:=10000', '-p', 'time_budget:=600.0',
+                         '-p', 'plan_timeout:=60.0')
     try:
         client = spin(rclpy.create_node('test_signaller', context=ros_context))
-        publisher = client.create_publisher(PointCloud2, 'points', qos_profile_sensor_data)
-        assert wait_for(lambda: publisher.get_subscription_count() > 0, 60.0)
-        message = optical_cloud_message(bunny_partial_view, client.get_clock().now().to_msg(),
-                                        dense=True)
-        for _ in range(3):
-            publisher.publish(message)
-            time.sleep(0.3)
-        time.sleep(1.5)  # the worker is now inside a plan of up to 80 rounds
+        action = ActionClient(client, PlanGraspAction, 'plan_grasp')
+        assert action.wait_for_server(timeout_sec=60.0)
+        feedback = []
+        goal = action.send_goal_async(
+            PlanGraspAction.Goal(cloud=optical_cloud_message(bunny_partial_view, Time(sec=30),
+                                                             dense=True)),
+            feedback_callback=lambda message: feedback.append(message.feedback))
+        assert wait_for(goal.done, 30.0) and goal.result().accepted
+        # The signal comes while the worker is inside the search of a plan, as its feedback
+        # says, not merely after a guessed delay.
+        assert wait_for(lambda: any(f.stage == 'search' and f.rounds >= 1 for f in feedback),
+                        120.0), [f.stage for f in feedback]
         started = time.monotonic()
         assert_clean_exit(process, stop(process, sig, timeout=10.0), started)
     finally:
