@@ -27,6 +27,7 @@ from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
 from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES
 from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
 from fingertip_grasp_ros.core.hand.reachability import load_or_build_manifold
+from fingertip_grasp_ros.core.perception.target import ObjectTarget
 from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.core.planner_preparation import (
     PreparationSettings, PreparedCloud, cloud_digest, prepare_cloud, preparation_key, timed)
@@ -35,7 +36,7 @@ from fingertip_grasp_ros.core.space.search import GraspObjective, SearchConfig, 
 from fingertip_grasp_ros.core.stopping import PlanningStopped, StopCheck
 
 __all__ = ['GraspPlanner', 'PlannerConfig', 'Grasp', 'PlanResult', 'PREPARATION_STAGES',
-           'PreparedCloud', 'cloud_digest']
+           'PreparedCloud', 'cloud_digest', 'ObjectTarget']
 
 
 class GraspPlanner:
@@ -102,23 +103,25 @@ class GraspPlanner:
         self.close()
 
     # -- per cloud -------------------------------------------------------------------------
-    def prepare(self, cloud: PointCloud, progress=None) -> tuple[PreparedCloud, bool]:
+    def prepare(self, cloud: PointCloud, progress=None, target: ObjectTarget | None = None
+                ) -> tuple[PreparedCloud, bool]:
         """Scene, fingertip space, hierarchy and collision surface of ``cloud``
         (:func:`~fingertip_grasp_ros.core.planner_preparation.prepare_cloud`), cached for the
         last cloud under a key of the cloud and every setting the work reads (so a changed
         :attr:`config` is never served stale work); and whether they were just computed
         (False: from the cache). ``progress(stage, 0, nan)``, when given, is called as each
-        stage starts.
+        stage starts; ``target`` names the object (see :meth:`plan`).
 
         Raises
         ------
         ValueError
             When the object is too large for the hand, or no surface can be made of it.
         """
-        return self._prepare(cloud, cloud_digest(cloud), progress)
+        return self._prepare(cloud, cloud_digest(cloud), progress, target)
 
-    def _prepare(self, cloud: PointCloud, digest: str, progress) -> tuple[PreparedCloud, bool]:
-        settings = PreparationSettings.of(self.config)
+    def _prepare(self, cloud: PointCloud, digest: str, progress, target=None
+                 ) -> tuple[PreparedCloud, bool]:
+        settings = PreparationSettings.of(self.config, target)
         key = preparation_key(digest, settings)
         if self._prepared is not None and self._prepared.key == key:
             return self._prepared, False
@@ -128,7 +131,8 @@ class GraspPlanner:
 
     def plan(self, cloud: PointCloud, rng: np.random.Generator | None = None,
              cancel: threading.Event | None = None, deadline: float | None = None,
-             progress=None, seed: int | None = None) -> PlanResult:
+             progress=None, seed: int | None = None, target: ObjectTarget | None = None
+             ) -> PlanResult:
         """Plan up to ``grasp_count`` grasps on ``cloud``.
 
         Parameters
@@ -152,6 +156,11 @@ class GraspPlanner:
         seed : int, optional
             A non-negative seed instead of ``rng``: the generator is drawn from it and the
             cloud's digest, so one seed on one cloud gives one plan.
+        target : ObjectTarget, optional
+            The object to grasp: a point, point indices or an image region
+            (:mod:`~fingertip_grasp_ros.core.perception.target`); without one the scene's
+            ``target`` rule chooses. A target that names no object gives no grasp, with a
+            reason that starts 'no object' and names the nearest object's distance.
 
         Returns
         -------
@@ -174,7 +183,7 @@ class GraspPlanner:
         budget_end = time.monotonic() + config.time_budget
         result = PlanResult(False, '', frame_id=cloud.frame_id)
         try:
-            prepared, fresh = self._prepare(cloud, digest, progress)
+            prepared, fresh = self._prepare(cloud, digest, progress, target)
         except ValueError as error:
             result.reason = f'cannot use the cloud: {error}'
             result.times['total'] = time.perf_counter() - started
@@ -185,7 +194,8 @@ class GraspPlanner:
         # last ones), and a 640x480 frame is 9 MiB
         result.depth = None if prepared.depth is None else replace(prepared.depth, cloud=None)
         if scene.target is None:
-            result.reason = f'no object above the support plane ({scene.describe()})'
+            result.reason = (f'no object: {scene.target_note}' if scene.target_note else
+                             f'no object above the support plane ({scene.describe()})')
             result.times['total'] = time.perf_counter() - started
             return result
         hierarchy = prepared.hierarchy

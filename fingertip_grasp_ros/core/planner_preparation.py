@@ -25,6 +25,7 @@ from fingertip_grasp_ros.core.perception.completion import Completion, Completio
 from fingertip_grasp_ros.core.perception.one_view import complete_view
 from fingertip_grasp_ros.core.perception.scene import Scene, SceneConfig
 from fingertip_grasp_ros.core.perception.support import prepare_supported_scene
+from fingertip_grasp_ros.core.perception.target import ObjectTarget
 from fingertip_grasp_ros.core.planner_config import PreparationConfig
 from fingertip_grasp_ros.core.space.fingertip_space import (
     FingertipSpaceConfig, build_fingertip_space)
@@ -83,14 +84,16 @@ class PreparationSettings(NamedTuple):
     completion: CompletionConfig
     fingertip_space: FingertipSpaceConfig
     hierarchy: HierarchyConfig
+    target: ObjectTarget | None = None
 
     @classmethod
-    def of(cls, config) -> PreparationSettings:
-        """The settings of a :class:`~fingertip_grasp_ros.core.planner_config.PlannerConfig`."""
+    def of(cls, config, target: ObjectTarget | None = None) -> PreparationSettings:
+        """The settings of a :class:`~fingertip_grasp_ros.core.planner_config.PlannerConfig`,
+        for the object ``target`` names (the scene's rule chooses without one)."""
         return cls(config.stage(PreparationConfig), config.stage(DepthCleanupConfig),
                    config.stage(SceneConfig),
                    config.stage(CompletionConfig), config.stage(FingertipSpaceConfig),
-                   config.stage(HierarchyConfig))
+                   config.stage(HierarchyConfig), target)
 
 
 def cloud_digest(cloud: PointCloud) -> str:
@@ -142,7 +145,7 @@ def prepare_cloud(cloud: PointCloud, settings: PreparationSettings, key: str,
         depth = clean_depth(cloud, settings.depth)
         cloud = depth.cloud
     with timed(times, 'scene', announce):
-        scene = prepare_supported_scene(cloud, settings.scene)
+        scene = prepare_supported_scene(cloud, settings.scene, settings.target)
     if scene.target is None:
         return PreparedCloud(key, scene, None, None, None, np.zeros((0, 3)), None, times,
                              depth=depth)

@@ -16,6 +16,7 @@ import numpy as np
 from fingertip_grasp_ros.tools import noise_sweep
 from fingertip_grasp_ros.tools.config_cli import add_config_commands
 from fingertip_grasp_ros.tools.planner_options import add_planner_arguments, planner_config
+from fingertip_grasp_ros.tools.request_options import add_request_arguments, request_target
 from fingertip_grasp_ros.tools.replay_cli import add_replay_command
 from fingertip_grasp_ros.tools.sources import (
     add_noise_argument, add_source_arguments, add_up_argument, add_view_argument,
@@ -86,10 +87,11 @@ def _command_plan(args) -> int:
     radius = fingertip_radius(args.radius)
     cloud, label = load_source(args)
     config = planner_config(args, grasp_count=args.grasps)
+    target = request_target(args)
     with GraspPlanner(config) as planner:
         _load_manifold(planner)
-        result = planner.plan(cloud, rng=np.random.default_rng(args.seed))
-        prepared = planner.prepare(cloud)[0]
+        result = planner.plan(cloud, rng=np.random.default_rng(args.seed), target=target)
+        prepared = planner.prepare(cloud, target=target)[0]
         surface, completion = prepared.surface, prepared.completion
     times = result.times
     print(f'{label}: {len(cloud)} points, {result.unit_count} fingertip units at '
@@ -107,7 +109,9 @@ def _command_plan(args) -> int:
               f'{name} {value:.3f} s' for name, value in times.items()))
     if args.json:
         _write_json(args.json, {'source': label, 'fingertip_radius': radius,
-                                'seed': args.seed, **result.to_dict()})
+                                'seed': args.seed,
+                                'target': None if target is None else target.to_dict(),
+                                **result.to_dict()})
         print(f'result: {args.json}')
     if args.trace and result.trace:
         os.makedirs(os.path.dirname(os.path.abspath(args.trace)), exist_ok=True)
@@ -251,6 +255,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help='write a PNG plot of Psi, Q and R over the iterations')
     plan.add_argument('--grasps', type=int, default=1, metavar='K',
                       help='collect the K best distinct grasps (default 1)')
+    add_request_arguments(plan)
     add_planner_arguments(plan)
     plan.set_defaults(handler=_command_plan)
 

@@ -77,3 +77,28 @@ def test_plan_exit_status_1_without_units_and_2_on_bad_input(capsys):
     err = capsys.readouterr().err
     assert 'no fingertip units' in err
     assert main(['plan', '--object', 'milk_box', '--noise', '-1']) == 2
+
+
+def test_plan_target_names_the_object_or_answers_no_object(tmp_path, capsys, manifold):
+    """``--target``: a point beside everything on the table names no object (exit 1, the
+    nearest object's distance said); one at the object takes it; a malformed one exits 2."""
+    import json
+    table = ['plan', '--object', 'milk_box', '--table', '--radius', 'r2', '--max-rounds', '1']
+    record = tmp_path / 'miss.json'
+    assert main(table + ['--target', '3,3,3', '--json', str(record)]) == 1
+    err = capsys.readouterr().err
+    assert 'no object: the point (3.000, 3.000, 3.000) names no object' in err
+    assert ' m from it' in err
+    assert json.loads(record.read_text())['target'] == {'point': [3.0, 3.0, 3.0]}
+    assert main(table + ['--json', str(record)]) in (0, 1)  # where the object is
+    centre = json.loads(record.read_text())['grasps'] or None
+    out = capsys.readouterr().out
+    assert 'took object 1' in out
+    if centre:  # the palm is near the object: a point there names it
+        point = ','.join(f'{v:.4f}' for v in centre[0]['contacts'][0])
+        assert main(table + [f'--target={point}']) in (0, 1)  # '=': it may start with '-'
+        assert 'took object 1' in capsys.readouterr().out
+    with pytest.raises(SystemExit) as refused:
+        main(table + ['--target', '1,2'])
+    assert refused.value.code == 2
+    assert '--target takes 3 comma-separated numbers' in capsys.readouterr().err

@@ -18,8 +18,9 @@ the picture. Before the fingertip space:
 3. *Objects.* What stands on the plane, within the optional workspace box (``workspace_min``,
    ``workspace_max``, the cloud's frame), is clustered (open3d's DBSCAN on the thinned points,
    ``cluster_distance``); clusters of fewer than ``min_object_points`` are noise.
-4. *Target.* ``nearest``: the object nearest the sensor's optical axis; ``largest``: the one
-   with the most points. Its full-resolution points are the cloud the planner works on; the
+4. *Target.* The object a request names (a point, point indices or an image region:
+   :mod:`~fingertip_grasp_ros.core.perception.target`); without one, ``nearest``: the object
+   nearest the sensor's optical axis, or ``largest``: the one with the most points. Its full-resolution points are the cloud the planner works on; the
    other objects' points within ``obstacle_radius`` of it are obstacles for the hand.
 
 The result says what it found: the plane, how many objects, which one was taken, and warnings
@@ -35,6 +36,8 @@ from scipy.spatial import cKDTree
 
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 from fingertip_grasp_ros.core.geometry.rigid import tangent_basis
+from fingertip_grasp_ros.core.perception.clusters import cluster_objects, open3d_cloud, thinned
+from fingertip_grasp_ros.core.perception.target import ObjectTarget, choose_object
 from fingertip_grasp_ros.core.tunables import bounds, choice, tunable, validate_tunables
 
 _log = logging.getLogger(__name__)
@@ -200,6 +203,8 @@ class Scene:
         Where up was taken to be, and why (:mod:`~fingertip_grasp_ros.core.perception.support`).
     support_note : str
         How the support was had when the cloud shows no table, or why there is none.
+    target_note : str
+        Why a requested target got no object (:mod:`~fingertip_grasp_ros.core.perception.target`).
     """
 
     target: PointCloud | None
@@ -210,9 +215,12 @@ class Scene:
     warnings: list = field(default_factory=list)
     up: object = None
     support_note: str = ''
+    target_note: str = ''
 
     def describe(self) -> str:
         """One line: the plane, the objects, which one was taken."""
+        if self.target is None and self.target_note and not self.objects:
+            return f'the cloud is taken as one object; {self.target_note}'
         if self.plane is None or self.plane.inferred:
             n = None if self.plane is None else self.plane.normal
             return (('no support plane: ' if n is None else '') + 'the cloud is taken as the '
@@ -223,6 +231,9 @@ class Scene:
                 f'{self.plane.points} points; ')
         if not self.objects:
             return text + 'no object above the support plane'
+        if self.target_index < 0:
+            return text + (f'{len(self.objects)} object{"s" * (len(self.objects) > 1)} above '
+                           f'it; {self.target_note}')
         chosen = self.objects[self.target_index]
         size = ' x '.join(f'{100 * v:.0f}' for v in chosen.extent)
         text += (f'{len(self.objects)} object{"s" * (len(self.objects) > 1)} above it; took '
@@ -233,16 +244,8 @@ class Scene:
         return {'plane': None if self.plane is None else self.plane.to_dict(),
                 'objects': len(self.objects), 'target': self.target_index,
                 'warnings': list(self.warnings), 'description': self.describe(),
+                'target_note': self.target_note,
                 'up': None if self.up is None else self.up.to_dict()}
-
-
-def _open3d_cloud(points):
-    import open3d as o3d
-    return o3d.geometry.PointCloud(o3d.utility.Vector3dVector(points))
-
-
-def _thinned(points: np.ndarray, voxel: float) -> np.ndarray:
-    return np.asarray(_open3d_cloud(points).voxel_down_sample(voxel).points)
 
 
 def _refined_plane(points: np.ndarray, normal: np.ndarray, offset: float, threshold: float,
@@ -268,11 +271,11 @@ def find_support_plane(points: np.ndarray, viewpoint, config: SceneConfig = Scen
     """The support plane of ``points`` (n, 3), or None when the dominant plane is not one
     (see the module docstring). ``viewpoint`` (3,), the sensor's origin, or None."""
     import open3d as o3d
-    thin = _thinned(points, config.plane_voxel)
+    thin = thinned(points, config.plane_voxel)
     if len(thin) < max(config.min_plane_points, 3):
         return None
     o3d.utility.random.seed(0)  # RANSAC's draws: the same cloud gives the same plane
-    model, inliers = _open3d_cloud(thin).segment_plane(
+    model, inliers = open3d_cloud(thin).segment_plane(
         config.plane_threshold, 3, config.plane_iterations)
     model = np.asarray(model, dtype=float).reshape(-1)
     length = np.linalg.norm(model[:3])
@@ -318,7 +321,8 @@ def find_support_plane(points: np.ndarray, viewpoint, config: SceneConfig = Scen
     return SupportPlane(normal, offset, int(np.count_nonzero(on_full)))
 
 
-def prepare_scene(cloud: PointCloud, config: SceneConfig = SceneConfig()) -> Scene:
+def prepare_scene(cloud: PointCloud, config: SceneConfig = SceneConfig(),
+                  target: ObjectTarget | None = None) -> Scene:
     """Find the support plane, the objects on it and the target (see the module docstring).
 
     Parameters
@@ -326,14 +330,26 @@ def prepare_scene(cloud: PointCloud, config: SceneConfig = SceneConfig()) -> Sce
     cloud : PointCloud
         A scene or an object, in any frame; with its viewpoint when it is one view.
     config : SceneConfig
+    target : ObjectTarget, optional
+        The object asked for; ``config.target``'s rule chooses without one.
 
     Returns
     -------
     Scene
-        Without a support plane the target is ``cloud`` itself.
+        Without a support plane the target is ``cloud`` itself (if ``target`` names it). A
+        ``target`` that names no object gives no target and says why (``target_note``).
+
+    Raises
+    ------
+    ValueError
+        For a target region on a cloud that is not organised.
     """
     plane = find_support_plane(cloud.points, cloud.viewpoint, config)
     if plane is None:
+        if target is not None:
+            missed = choose_object([None], [np.arange(len(cloud))], cloud, config.target, target)
+            if missed.index < 0:
+                return Scene(None, np.zeros((0, 3)), None, target_note=missed.note)
         return Scene(cloud, np.zeros((0, 3)), None)
     heights = plane.height(cloud.points)
     standing = heights > config.object_clearance
@@ -342,7 +358,7 @@ def prepare_scene(cloud: PointCloud, config: SceneConfig = SceneConfig()) -> Sce
     index = np.flatnonzero(standing)
     if len(index) == 0:
         return Scene(None, np.zeros((0, 3)), plane)
-    labels = _cluster(cloud.points[index], config)
+    labels = cluster_objects(cloud.points[index], config)
     objects, members = [], []
     for label in range(labels.max() + 1 if len(labels) else 0):
         chosen = index[labels == label]
@@ -351,7 +367,10 @@ def prepare_scene(cloud: PointCloud, config: SceneConfig = SceneConfig()) -> Sce
             objects.append(_summary(cloud.points[chosen], plane))
     if not objects:
         return Scene(None, np.zeros((0, 3)), plane)
-    target = _choose(objects, members, cloud, config.target)
+    choice = choose_object(objects, members, cloud, config.target, target)
+    if choice.index < 0:
+        return Scene(None, np.zeros((0, 3)), plane, objects, target_note=choice.note)
+    target = choice.index
     warnings = _warnings(cloud, members[target], objects[target], config)
     others = np.concatenate([m for k, m in enumerate(members) if k != target] or
                             [np.zeros(0, dtype=int)])
@@ -360,55 +379,6 @@ def prepare_scene(cloud: PointCloud, config: SceneConfig = SceneConfig()) -> Sce
     _log.debug('scene: %d objects, target %d', len(objects), target)
     return Scene(cloud.subset(members[target]), cloud.points[near], plane, objects, target,
                  warnings)
-
-
-def _cluster(points: np.ndarray, config: SceneConfig) -> np.ndarray:
-    """DBSCAN labels (n,) of ``points`` (-1: noise), clustered on the thinned points and
-    spread to all of them; clusters below ``min_object_points`` thinned points are noise."""
-    thin = _thinned(points, config.plane_voxel)
-    labels = np.asarray(_open3d_cloud(thin).cluster_dbscan(
-        config.cluster_distance, min_points=3), dtype=int)
-    counts = np.bincount(labels[labels >= 0], minlength=1) if np.any(labels >= 0) else \
-        np.zeros(0, dtype=int)
-    labels = _merge_fragments(thin, labels, counts, config)
-    counts = np.bincount(labels[labels >= 0], minlength=len(counts)) if np.any(
-        labels >= 0) else counts
-    keep = np.flatnonzero(counts >= config.min_object_points)
-    relabel = np.full(len(counts) + 1, -1)
-    relabel[keep] = np.arange(len(keep))
-    labels = relabel[labels]  # noise (-1) maps to the last entry, -1
-    distance, nearest = cKDTree(thin).query(points)
-    spread = labels[nearest]
-    spread[distance > config.cluster_distance] = -1
-    return spread
-
-
-def _merge_fragments(points: np.ndarray, labels: np.ndarray, counts: np.ndarray,
-                     config: SceneConfig) -> np.ndarray:
-    """Labels with each fragment (a cluster of at most ``fragment_share`` of a neighbour's
-    points, within ``fragment_distance`` of it) merged into that neighbour: one view shows an
-    object in pieces where its own parts hide what joins them (a mug's handle behind its
-    body)."""
-    order = np.argsort(-counts)  # largest first: fragments join the biggest near neighbour
-    labels = labels.copy()
-    trees = {}
-    for small in order[::-1]:
-        if counts[small] == 0:
-            continue
-        mine = points[labels == small]
-        for big in order:
-            if big == small or counts[big] * config.fragment_share < counts[small]:
-                continue
-            if big not in trees:
-                trees[big] = cKDTree(points[labels == big])
-            if trees[big].query(mine, distance_upper_bound=config.fragment_distance)[0].min() \
-                    <= config.fragment_distance:
-                labels[labels == small] = big
-                counts[big] += counts[small]
-                counts[small] = 0
-                trees.pop(big, None)
-                break
-    return labels
 
 
 def _summary(points: np.ndarray, plane: SupportPlane) -> SceneObject:
@@ -420,19 +390,6 @@ def _summary(points: np.ndarray, plane: SupportPlane) -> SceneObject:
     return SceneObject(points.mean(axis=0), np.r_[np.sort(sides)[::-1],
                                                   float(np.max(plane.height(points)))],
                        len(points))
-
-
-def _choose(objects, members, cloud: PointCloud, target: str) -> int:
-    if target == 'largest' or len(objects) == 1:
-        return int(np.argmax([o.points for o in objects]))
-    viewpoint = np.zeros(3) if cloud.viewpoint is None else cloud.viewpoint
-    axis = cloud.view_axis
-    if axis is None:  # looking at the middle of what it saw
-        axis = cloud.points.mean(axis=0) - viewpoint
-        axis /= max(np.linalg.norm(axis), 1e-12)
-    offsets = np.array([o.centroid for o in objects]) - viewpoint
-    off_axis = np.linalg.norm(offsets - np.outer(offsets @ axis, axis), axis=1)
-    return int(np.argmin(off_axis))
 
 
 def _warnings(cloud: PointCloud, member: np.ndarray, chosen: SceneObject,

@@ -130,11 +130,14 @@ def find_up(cloud: PointCloud) -> tuple[UpEstimate | None, str]:
     return estimate_up(cloud.points), ''
 
 
-def prepare_supported_scene(cloud: PointCloud, config: SceneConfig = SceneConfig()) -> Scene:
-    """:func:`~fingertip_grasp_ros.core.perception.scene.prepare_scene`, and when the cloud
+def prepare_supported_scene(cloud: PointCloud, config: SceneConfig = SceneConfig(),
+                            target=None) -> Scene:
+    """:func:`~fingertip_grasp_ros.core.perception.scene.prepare_scene` (of the object
+    ``target``, an :class:`~fingertip_grasp_ros.core.perception.target.ObjectTarget`, names),
+    and when the cloud
     shows no table, the support inferred under the object (see the module docstring); the
     scene says what was assumed, or why there is no support."""
-    scene = prepare_scene(cloud, config)
+    scene = prepare_scene(cloud, config, target)
     if scene.plane is not None:
         if cloud.up is None:
             return replace(scene, up=UpEstimate(scene.plane.normal, 'table', 'the seen table'))
