@@ -20,8 +20,7 @@ import numpy as np
 import pybullet_data
 
 from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh, load_mesh, make_box
-from fingertip_grasp_ros.core.geometry.rigid import rpy_matrix
-from fingertip_grasp_ros.core.hand.urdf import parse_floats
+from fingertip_grasp_ros.core.hand.urdf import parse_floats, rpy_rotation
 
 #: The mesh files' own "up" is y for the bunny (Stanford convention); this turns y up into z up.
 _Y_UP_TO_Z_UP = ((1.0, 0.0, 0.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0))
@@ -125,7 +124,7 @@ def mesh_from_urdf(urdf_path: str) -> TriangleMesh:
     rpy = parse_floats(origin.get('rpy') if origin is not None else None, (0, 0, 0))
     scale = parse_floats(mesh_tag.get('scale'), (1, 1, 1))
     mesh = load_mesh(os.path.join(os.path.dirname(urdf_path), mesh_tag.get('filename')))
-    return mesh.transformed(rpy_matrix(rpy), xyz, scale)
+    return mesh.transformed(rpy_rotation(rpy), xyz, scale)
 
 
 def loop_subdivided(mesh: TriangleMesh, rounds: int) -> TriangleMesh:

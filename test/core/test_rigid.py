@@ -4,7 +4,7 @@ from numpy.testing import assert_allclose
 from scipy.spatial.transform import Rotation
 
 from fingertip_grasp_ros.core.geometry.rigid import (
-    cross, perpendicular, rotvec_left_jacobian, rotvec_matrix, rpy_matrix, skew_matrices,
+    cross, perpendicular, rotvec_left_jacobian, rotvec_matrix, skew_matrices,
     tangent_basis)
 
 
@@ -39,9 +39,3 @@ def test_tangent_bases_are_right_handed_frames(rng):
                     (50, 3, 3)), atol=1e-12)
     assert_allclose(np.linalg.det(frames), 1.0, atol=1e-12)
     assert_allclose(perpendicular(np.zeros((2, 3))), 0.0)  # no NaN for a zero vector
-
-
-def test_urdf_rpy_is_fixed_axis_roll_pitch_yaw(rng):
-    for rpy in rng.uniform(-np.pi, np.pi, (5, 3)):
-        assert_allclose(rpy_matrix(rpy), Rotation.from_euler('xyz', rpy).as_matrix(),
-                        atol=1e-12)

@@ -1,5 +1,5 @@
 """Small rigid-body helpers shared by the core: cross products, skew matrices, rotation
-vectors, tangent bases and URDF roll-pitch-yaw.
+vectors and tangent bases.
 
 They are written for the hot paths (the search and the realisation's descent call them tens
 of thousands of times a plan), so they take plain arrays and avoid per-call object
@@ -67,15 +67,3 @@ def tangent_basis(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     right-handed frame (u, v, n)."""
     u = perpendicular(normals)
     return u, cross(normals, u)
-
-
-def rpy_matrix(rpy) -> np.ndarray:
-    """Rotation matrix (3, 3) of a URDF ``rpy`` (3,): fixed-axis roll about x, then pitch about
-    y, then yaw about z, i.e. R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    roll, pitch, yaw = (float(value) for value in rpy)
-    cr, sr, cp, sp, cy, sy = (np.cos(roll), np.sin(roll), np.cos(pitch), np.sin(pitch),
-                              np.cos(yaw), np.sin(yaw))
-    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    return rz @ ry @ rx

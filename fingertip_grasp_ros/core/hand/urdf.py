@@ -18,10 +18,16 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from fingertip_grasp_ros.core.geometry.rigid import rotvec_matrix, rpy_matrix
+from fingertip_grasp_ros.core.geometry.rigid import rotvec_matrix
 
 PACKAGE = 'fingertip_grasp_ros'
 URDF_NAME = 'barrett_hand.urdf'
+
+
+def rpy_rotation(rpy) -> np.ndarray:
+    """Rotation matrix (3, 3) of a URDF ``rpy`` (3,): fixed-axis roll about x, then pitch about
+    y, then yaw about z (scipy's extrinsic 'xyz')."""
+    return Rotation.from_euler('xyz', np.asarray(rpy, dtype=float)).as_matrix()
 
 
 def default_urdf_path() -> str:
@@ -57,7 +63,7 @@ def origin_transform(element) -> np.ndarray:
     origin = None if element is None else element.find('origin')
     transform = np.eye(4)
     if origin is not None:
-        transform[:3, :3] = rpy_matrix(parse_floats(origin.get('rpy'), (0, 0, 0)))
+        transform[:3, :3] = rpy_rotation(parse_floats(origin.get('rpy'), (0, 0, 0)))
         transform[:3, 3] = parse_floats(origin.get('xyz'), (0, 0, 0))
     return transform
 
