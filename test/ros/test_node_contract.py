@@ -78,8 +78,7 @@ def test_a_request_during_the_automatic_plan_of_that_cloud_shares_its_plan(
     publish_until_received(node, driver.cloud_publisher, message)
     response = call_service(driver.trigger, Trigger.Request())
     assert response.success, response.message
-    assert wait_for(lambda: node.idle, 60.0)
-    time.sleep(0.5)
+    assert wait_for(lambda: node.idle and driver.poses, 60.0)
     counters = node.counters
     assert counters['planned'] == 1 and counters['published'] == 1, counters
     assert len(driver.poses) == 1 and driver.poses[0].header.stamp == message.header.stamp
