@@ -19,6 +19,7 @@ from fingertip_grasp_ros.core.geometry.cloud import (
     MAX_OBJECT_EXTENT, PointCloud, estimate_normals, voxel_downsample)
 from fingertip_grasp_ros.core.geometry.depth_image import (
     CleanedDepth, DepthCleanupConfig, clean_depth)
+from fingertip_grasp_ros.core.geometry.pixel_grid import grid_stride, thin_on_grid
 from fingertip_grasp_ros.core.geometry.surface import reconstruct_surface
 from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
 from fingertip_grasp_ros.core.perception.completion import Completion, CompletionConfig
@@ -155,11 +156,15 @@ def prepare_cloud(cloud: PointCloud, settings: PreparationSettings, key: str,
                          f'{MAX_OBJECT_EXTENT:g} m: not one a Barrett hand grasps (are the '
                          'units metres?)')
     with timed(times, 'normals', announce):
-        working = voxel_downsample(scene.target, WORKING_VOXEL)
+        # A camera finer than the working voxel needs is thinned on its pixel grid first, so
+        # that the object's point count (and all the work on it) stays what a 640 x 480 view
+        # gives: stride 1 there, the view unchanged.
+        stride = grid_stride(scene.target)
+        working = voxel_downsample(thin_on_grid(scene.target, stride), WORKING_VOXEL)
         if not working.has_normals:
             working = estimate_normals(working, radius=config.fingertip_radius / 2)
     with timed(times, 'completion', announce):
-        completion = complete_view(cloud, working, scene, settings.completion)
+        completion = complete_view(cloud, working, scene, settings.completion, stride)
         working = completion.cloud
     with timed(times, 'fingertip_space', announce):
         space = build_fingertip_space(working, config.fingertip_radius,

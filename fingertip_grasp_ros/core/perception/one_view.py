@@ -15,6 +15,7 @@ from dataclasses import replace
 import numpy as np
 
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
+from fingertip_grasp_ros.core.geometry.pixel_grid import around_window
 from fingertip_grasp_ros.core.perception.completion import (
     Completion, CompletionConfig, VisibilityMap, complete_by_symmetry)
 from fingertip_grasp_ros.core.perception.scene import Scene
@@ -61,13 +62,19 @@ def skipped_because(cloud: PointCloud, working: PointCloud, scene: Scene,
 
 
 def complete_view(cloud: PointCloud, working: PointCloud, scene: Scene,
-                  config: CompletionConfig = CompletionConfig()) -> Completion:
+                  config: CompletionConfig = CompletionConfig(), stride: int = 1) -> Completion:
     """The target ``working`` (with normals, from ``cloud``) completed, or as it is with the
-    reason (see the module docstring)."""
+    reason (see the module docstring).
+
+    When ``cloud`` and ``working`` keep their pixels (an organised view), the evidence is the
+    part of the view around the target, on every ``stride``-th row and column
+    (:func:`~fingertip_grasp_ros.core.geometry.pixel_grid.around_window`): the same map as
+    the whole frame's at stride 1, and no more work on a finer camera."""
     reason = skipped_because(cloud, working, scene, config)
     if reason:
         return Completion(working, 'none', note=reason)
-    visibility = view_evidence(cloud, scene, working.points, config.visibility_tolerance)
+    visibility = view_evidence(around_window(cloud, working, stride), scene, working.points,
+                               config.visibility_tolerance)
     mirror = complete_by_symmetry(working, scene.plane, visibility, config)
     shadow = complete_by_shadow(working, scene.plane, cloud.viewpoint, config.fill_spacing)
     if shadow is None:

@@ -1,0 +1,84 @@
+"""An organised view on its pixel grid: thinning it to a spacing whatever the camera's
+resolution, and the part of it around an object.
+
+A cloud that keeps its pixels (``PointCloud.pixels``, row and column of each point) is a
+depth image: neighbouring pixels are neighbouring rays. A finer camera gives the same object
+more points, but the checks on it (the working voxel, the visibility map) need no finer
+spacing than their own, so beyond that the object's and its surroundings' points are taken on
+every ``stride``-th row and column: the work after it does not grow with the resolution.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from fingertip_grasp_ros.core.geometry.cloud import PointCloud
+
+#: Neighbouring rays of an organised view are thinned on the pixel grid to about this spacing
+#: (m) at the object: half the planner's 2 mm working voxel, what a 640 x 480 camera with a 58
+#: degree field of view gives 0.6 m away (stride 1 there).
+GRID_SPACING = 0.001
+#: The window of :func:`around_window`, as a multiple of the object's pixel diagonal from its
+#: centre: the visibility map keeps as much again as the object's image on every side, in a
+#: basis that may be turned about the optical axis (1.5 * sqrt(2) + 0.5, rounded up).
+_WINDOW_REACH = 2.7
+
+
+def pixel_spacing(cloud: PointCloud) -> float:
+    """Median spacing (m) of the rays of horizontally neighbouring pixels of ``cloud`` (N
+    points with pixels) at their points' range from its viewpoint (the distance between the
+    points without a viewpoint); 0 when it has no pixels or no such neighbours.
+
+    Measured across the rays, the depth noise (along them) does not enter it.
+    """
+    if cloud.pixels is None or len(cloud) < 2:
+        return 0.0
+    order = np.lexsort((cloud.pixels[:, 1], cloud.pixels[:, 0]))
+    rows, cols = cloud.pixels[order, 0], cloud.pixels[order, 1]
+    beside = (rows[1:] == rows[:-1]) & (cols[1:] == cols[:-1] + 1)
+    if not np.any(beside):
+        return 0.0
+    points = cloud.points[order]
+    first, second = points[:-1][beside], points[1:][beside]
+    if cloud.viewpoint is None:
+        return float(np.median(np.linalg.norm(second - first, axis=1)))
+    first, second = first - cloud.viewpoint, second - cloud.viewpoint
+    near, far = np.linalg.norm(first, axis=1), np.linalg.norm(second, axis=1)
+    # The small angle between the rays (the norm of their unit vectors' cross product).
+    angle = np.linalg.norm(np.cross(first / near[:, None], second / far[:, None]), axis=1)
+    return float(np.median(angle * (near + far) / 2.0))
+
+
+def grid_stride(cloud: PointCloud, spacing: float = GRID_SPACING) -> int:
+    """The step (pixels, at least 1) at which the neighbouring points of ``cloud`` (an object
+    of an organised view) are nearest ``spacing`` metres apart; 1 without pixels."""
+    if not spacing > 0:
+        raise ValueError(f'spacing must be positive, got {spacing}')
+    step = pixel_spacing(cloud)
+    return max(1, int(round(spacing / step))) if step > 0 else 1
+
+
+def thin_on_grid(cloud: PointCloud, stride: int) -> PointCloud:
+    """The points of ``cloud`` on every ``stride``-th row and column; ``cloud`` itself at
+    stride 1 or without pixels."""
+    if stride < 1:
+        raise ValueError(f'stride must be at least 1, got {stride}')
+    if stride == 1 or cloud.pixels is None:
+        return cloud
+    return cloud.subset(np.all(cloud.pixels % stride == 0, axis=1))
+
+
+def around_window(cloud: PointCloud, around: PointCloud, stride: int = 1) -> PointCloud:
+    """The points of ``cloud`` (an organised view) whose pixels lie near those of ``around``
+    (an object of the same view): within :data:`_WINDOW_REACH` times the object's pixel
+    diagonal of its centre, on every ``stride``-th row and column. ``cloud`` thinned only
+    when either has no pixels."""
+    if cloud.pixels is None or around.pixels is None or len(around) == 0:
+        return thin_on_grid(cloud, stride)
+    low, high = around.pixels.min(axis=0), around.pixels.max(axis=0)
+    centre = (low + high) / 2.0
+    reach = _WINDOW_REACH * max(float(np.linalg.norm(high - low)), 1.0)
+    rows, cols = cloud.pixels[:, 0], cloud.pixels[:, 1]
+    near = ((np.abs(rows - centre[0]) <= reach) & (np.abs(cols - centre[1]) <= reach))
+    if stride > 1:
+        near &= (rows % stride == 0) & (cols % stride == 0)
+    return cloud.subset(near)
