@@ -24,6 +24,7 @@ from fingertip_grasp_ros.core.grasp.disturbance import hull_mass
 from fingertip_grasp_ros.core.grasp.realization_config import RealizationConfig
 from fingertip_grasp_ros.core.grasp.realize import Realizer
 from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
+from fingertip_grasp_ros.core.hand.approach import ApproachConstraint
 from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES
 from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
 from fingertip_grasp_ros.core.hand.reachability import load_or_build_manifold
@@ -36,7 +37,7 @@ from fingertip_grasp_ros.core.space.search import GraspObjective, SearchConfig, 
 from fingertip_grasp_ros.core.stopping import PlanningStopped, StopCheck
 
 __all__ = ['GraspPlanner', 'PlannerConfig', 'Grasp', 'PlanResult', 'PREPARATION_STAGES',
-           'PreparedCloud', 'cloud_digest', 'ObjectTarget']
+           'PreparedCloud', 'cloud_digest', 'ObjectTarget', 'ApproachConstraint']
 
 
 class GraspPlanner:
@@ -131,8 +132,8 @@ class GraspPlanner:
 
     def plan(self, cloud: PointCloud, rng: np.random.Generator | None = None,
              cancel: threading.Event | None = None, deadline: float | None = None,
-             progress=None, seed: int | None = None, target: ObjectTarget | None = None
-             ) -> PlanResult:
+             progress=None, seed: int | None = None, target: ObjectTarget | None = None,
+             approach: ApproachConstraint | None = None) -> PlanResult:
         """Plan up to ``grasp_count`` grasps on ``cloud``.
 
         Parameters
@@ -161,6 +162,11 @@ class GraspPlanner:
             (:mod:`~fingertip_grasp_ros.core.perception.target`); without one the scene's
             ``target`` rule chooses. A target that names no object gives no grasp, with a
             reason that starts 'no object' and names the nearest object's distance.
+        approach : ApproachConstraint, optional
+            An allowed approach cone and palm box (the cloud's frame), applied in the search
+            and in realisation's candidate hands
+            (:mod:`~fingertip_grasp_ros.core.hand.approach`); every grasp answered is inside
+            it, and a plan that finds none names it in its reason.
 
         Returns
         -------
@@ -214,7 +220,7 @@ class GraspPlanner:
         stop = StopCheck(deadline, cancel)
         objective = GraspObjective(hierarchy, self.manifold, config.stage(SearchConfig),
                                    prepared.obstacle_points, scene.plane, config.table_margin,
-                                   stop)
+                                   stop, approach)
         completion = prepared.completion
         result.completion = completion.method
         alternatives = [SurfaceNormals(h.cloud.points, h.cloud.normals)
@@ -223,7 +229,7 @@ class GraspPlanner:
         realizer = Realizer(self.hand, self.manifold, prepared.surface_normals,
                             hierarchy.space.centroid, config.friction, objective.torque_scale,
                             config.cone_edges, config.stage(RealizationConfig), alternatives,
-                            stop, mass)
+                            stop, mass, approach)
         found = self._run_rounds(result, prepared, objective, realizer, rng, stop, budget_end,
                                  mass, progress)
         result.evaluations = objective.evaluations
@@ -240,6 +246,8 @@ class GraspPlanner:
         elif not result.reason:
             result.unseen_side, result.next_viewpoint = _unseen_side(prepared)
             result.reason = _failure_reason(result, time.perf_counter() - started)
+            if approach is not None and approach.active:
+                result.reason += f'; every grasp had to be within {approach.describe()}'
         if not result.success and scene.warnings:
             result.reason += ''.join(f'; warning: {w}' for w in scene.warnings)
         result.times['total'] = time.perf_counter() - started
@@ -288,7 +296,8 @@ class GraspPlanner:
                 result.rounds += 1
                 with timed(result.times, 'search', starting):
                     outcome = self.search(objective, rng, exclude=tried)
-                if outcome.cells not in tried and outcome.evaluation.below_support == 0:
+                if outcome.cells not in tried and outcome.evaluation.below_support == 0 \
+                        and outcome.evaluation.outside_approach == 0:
                     with timed(result.times, 'realization', starting):
                         targets, normals = objective.contacts(0, outcome.cells)
                         realised = realizer.realize(targets, normals, outcome.evaluation.sample)
@@ -303,6 +312,11 @@ class GraspPlanner:
                 result.round_reasons.append(
                     f'the hand would come from below the table (its palm '
                     f'{outcome.evaluation.below_support * 1000:.0f} mm too low)')
+                result.trace = outcome.trace
+                continue
+            if outcome.evaluation.outside_approach > 0:  # refused before any realisation
+                result.round_reasons.append(
+                    f'the best hypothesis needs a hand outside {objective.approach.describe()}')
                 result.trace = outcome.trace
                 continue
             # A hypothesis that is not force closure is realised all the same (the paper

@@ -16,7 +16,8 @@ import numpy as np
 from fingertip_grasp_ros.tools import noise_sweep
 from fingertip_grasp_ros.tools.config_cli import add_config_commands
 from fingertip_grasp_ros.tools.planner_options import add_planner_arguments, planner_config
-from fingertip_grasp_ros.tools.request_options import add_request_arguments, request_target
+from fingertip_grasp_ros.tools.request_options import (
+    add_request_arguments, request_approach, request_target)
 from fingertip_grasp_ros.tools.replay_cli import add_replay_command
 from fingertip_grasp_ros.tools.sources import (
     add_noise_argument, add_source_arguments, add_up_argument, add_view_argument,
@@ -87,10 +88,11 @@ def _command_plan(args) -> int:
     radius = fingertip_radius(args.radius)
     cloud, label = load_source(args)
     config = planner_config(args, grasp_count=args.grasps)
-    target = request_target(args)
+    target, approach = request_target(args), request_approach(args)
     with GraspPlanner(config) as planner:
         _load_manifold(planner)
-        result = planner.plan(cloud, rng=np.random.default_rng(args.seed), target=target)
+        result = planner.plan(cloud, rng=np.random.default_rng(args.seed), target=target,
+                              approach=approach)
         prepared = planner.prepare(cloud, target=target)[0]
         surface, completion = prepared.surface, prepared.completion
     times = result.times
@@ -111,6 +113,7 @@ def _command_plan(args) -> int:
         _write_json(args.json, {'source': label, 'fingertip_radius': radius,
                                 'seed': args.seed,
                                 'target': None if target is None else target.to_dict(),
+                                'approach': None if approach is None else approach.to_dict(),
                                 **result.to_dict()})
         print(f'result: {args.json}')
     if args.trace and result.trace:

@@ -102,3 +102,20 @@ def test_plan_target_names_the_object_or_answers_no_object(tmp_path, capsys, man
         main(table + ['--target', '1,2'])
     assert refused.value.code == 2
     assert '--target takes 3 comma-separated numbers' in capsys.readouterr().err
+
+
+def test_plan_approach_and_palm_box_are_kept_or_named(tmp_path, capsys, manifold):
+    """A palm box out of reach answers no grasp naming it (exit 1, the JSON says what was
+    asked); a zero direction is refused naming its option (exit 2)."""
+    import json
+    record = tmp_path / 'boxed.json'
+    args = ['plan', '--object', 'milk_box', '--radius', 'r2', '--max-rounds', '3',
+            '--approach=0,0,-1,60', '--palm-box=5,5,5,6,6,6', '--json', str(record)]
+    assert main(args) == 1
+    err = capsys.readouterr().err
+    assert 'no grasp: ' in err and 'the palm box (5.000, 5.000, 5.000)' in err
+    assert 'approach cone of 60 degrees' in err
+    asked = json.loads(record.read_text())['approach']
+    assert asked['half_angle'] == 60 and asked['palm_box'] == [[5, 5, 5], [6, 6, 6]]
+    assert main(['plan', '--object', 'milk_box', '--approach=0,0,0,30']) == 2
+    assert '--approach: an approach direction' in capsys.readouterr().err

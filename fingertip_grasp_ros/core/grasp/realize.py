@@ -40,6 +40,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from fingertip_grasp_ros.core.hand.approach import ApproachConstraint
 from fingertip_grasp_ros.core.hand.barrett import FINGERS, opened_flex
 from fingertip_grasp_ros.core.grasp.descent import HandPose, PadDescent, same_pose
 from fingertip_grasp_ros.core.grasp.checks import GraspChecks
@@ -139,14 +140,19 @@ class Realizer:
         Checked before each closing.
     mass : float
         The object's mass (kg) for the balance and loads checks.
+    approach : ApproachConstraint, optional
+        Where the hand may come from: only hands inside it start, and a grasp whose final
+        hand is outside it fails, naming it.
     """
 
     def __init__(self, hand: BarrettHand, manifold: ReachabilityManifold,
                  surface_normals: SurfaceNormals, centre,
                  friction: float, torque_scale: float, cone_edges: int,
                  config: RealizationConfig = RealizationConfig(), alternatives=(),
-                 stop: StopCheck | None = None, mass: float = 0.5):
+                 stop: StopCheck | None = None, mass: float = 0.5,
+                 approach: ApproachConstraint | None = None):
         self.stop = stop
+        self.approach = approach if approach is not None and approach.active else None
         self.hand = hand
         self.manifold = manifold
         self.config = config
@@ -194,13 +200,17 @@ class Realizer:
 
     def _clear_starts(self, contacts, normals, samples):
         """The contact samples whose aligned, pre-shaped hand keeps the palm and knuckles off
-        the object, nearest first, as :class:`Start`."""
+        the object (and is inside the approach constraint), nearest first, as
+        :class:`Start`."""
         manifold = self.manifold
         for index in samples:
             actuated = manifold.joints(index)
             position, rotation = self.descent.align(contacts, normals,
                                                     manifold.contact_positions[index],
                                                     manifold.contact_normals[index])
+            if self.approach is not None and not self.approach.admits(rotation.as_matrix(),
+                                                                      position):
+                continue
             self.hand.set_pose(position, rotation.as_quat())
             self.hand.set_configuration(actuated[0], self._preshape(actuated))
             if self._palm_clear():
@@ -246,8 +256,10 @@ class Realizer:
             if len(failures) >= self.config.attempts:
                 break
         if not failures:
+            within = '' if self.approach is None else f' within {self.approach.describe()}'
             return self._failure(f'none of the {len(samples)} nearest hand configurations '
-                                 'aligns without the palm or inner links hitting the object')
+                                 f'aligns{within} without the palm or inner links hitting the '
+                                 'object')
         return failures[0]
 
     def _modes_first(self, samples) -> list[int]:
@@ -323,7 +335,11 @@ class Realizer:
         verdict = self.checks.verdict(realised, outward)
         error = (float(np.max(np.linalg.norm(realised - contacts, axis=1)))
                  if np.all(touching) else float('inf'))
-        return Realization(success=verdict.passed, reason=verdict.reason,
+        passed, reason = verdict.passed, verdict.reason
+        if passed and self.approach is not None and not self.approach.admits(
+                rotation.as_matrix(), position):  # the descent turned it out
+            passed, reason = False, f'the hand ends outside {self.approach.describe()}'
+        return Realization(success=passed, reason=reason,
                            joint_positions=self.hand.joint_positions(), position=position,
                            quat_xyzw=rotation.as_quat(), contacts=realised,
                            contact_normals=outward, quality=verdict.quality,

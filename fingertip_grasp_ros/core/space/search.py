@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fingertip_grasp_ros.core.hand.approach import ApproachConstraint
 from fingertip_grasp_ros.core.hand.clearance import align_pads, palm_height, palm_intrusion
 from fingertip_grasp_ros.core.space.hierarchy import FingertipHierarchy
 from fingertip_grasp_ros.core.grasp.quality import (
@@ -34,6 +35,13 @@ from fingertip_grasp_ros.core.grasp.quality import (
 from fingertip_grasp_ros.core.hand.reachability import ReachabilityManifold
 from fingertip_grasp_ros.core.stopping import CHECK_EVERY, StopCheck
 from fingertip_grasp_ros.core.tunables import tunable, validate_tunables
+
+#: Psi paid per metre of approach-constraint violation, at least (1/m): with the clearance
+#: weight 0 a hand outside the arm's reach must still cost more than any quality is worth.
+OUTSIDE_WEIGHT = 100.0
+#: With an approach constraint, each hypothesis weighs this many times more reachability
+#: samples: the few nearest may all come from outside the cone.
+APPROACH_CANDIDATES = 4
 
 
 @dataclass(frozen=True)
@@ -99,7 +107,9 @@ class SearchConfig:
 class Evaluation:
     """Psi of one hypothesis: Q (with the search's cone edges), R, the palm intrusion D
     (metres), how far (m) the palm region of the chosen sample's hand reaches below the support
-    plane's margin (0 without a plane), and the chosen reachability sample."""
+    plane's margin (0 without a plane), the chosen reachability sample, and how far (m) its
+    hand is outside the approach constraint
+    (:meth:`~fingertip_grasp_ros.core.hand.approach.ApproachConstraint.violation`)."""
 
     psi: float
     quality: float
@@ -107,6 +117,7 @@ class Evaluation:
     sample: int
     intrusion: float = 0.0
     below_support: float = 0.0
+    outside_approach: float = 0.0
 
 
 class GraspObjective:
@@ -128,12 +139,18 @@ class GraspObjective:
     stop : StopCheck, optional
         Checked every :data:`~fingertip_grasp_ros.core.stopping.CHECK_EVERY` evaluations, so
         a search stops within a few milliseconds of its plan's deadline or cancel.
+    approach : ApproachConstraint, optional
+        Where the hand may come from: a sample whose aligned hand is outside costs as a palm
+        intrusion of its violation (at least :data:`OUTSIDE_WEIGHT` per metre), so the search
+        goes where the arm can reach, and the planner refuses a hypothesis still outside.
     """
 
     def __init__(self, hierarchy: FingertipHierarchy, manifold: ReachabilityManifold,
                  config: SearchConfig = SearchConfig(), obstacle_points=None, support=None,
-                 support_margin: float = 0.0, stop: StopCheck | None = None):
+                 support_margin: float = 0.0, stop: StopCheck | None = None,
+                 approach: ApproachConstraint | None = None):
         self.stop = stop
+        self.approach = approach if approach is not None and approach.active else None
         self.hierarchy = hierarchy
         self.manifold = manifold
         self.config = config
@@ -160,9 +177,9 @@ class GraspObjective:
                 self.stop.check()
             wrenches, cost = parts or self._parts(*key)
             quality = quality_of_wrenches(wrenches)
-            residual, sample, intrusion, below, total = cost
+            residual, sample, intrusion, below, outside, total = cost
             self._memo[key] = Evaluation(quality - total, quality, residual, sample,
-                                         intrusion, below)
+                                         intrusion, below, outside)
         return self._memo[key]
 
     def psi_bounds(self, level: int, hypotheses) -> list:
@@ -193,7 +210,8 @@ class GraspObjective:
 
     def _parts_many(self, level: int, hypotheses) -> list:
         """For each hypothesis (cells, one row each), its search wrenches, shape (3 *
-        search_cone_edges, 6), and its cost: (residual, sample, intrusion, below, cost) of the
+        search_cone_edges, 6), and its cost: (residual, sample, intrusion, below, outside,
+        cost) of the
         best of its nearest reachability samples. One array pass for all of them: an
         extension weighs hundreds at once."""
         positions, normals = self.contacts(level, hypotheses)               # (m, 3, 3) each
@@ -201,10 +219,11 @@ class GraspObjective:
         wrenches = contact_wrenches(
             positions.reshape(-1, 3), -normals.reshape(-1, 3), self.hierarchy.space.centroid,
             config.friction, self.torque_scale, config.search_cone_edges).reshape(count, -1, 6)
-        residuals, samples = self.manifold.nearest(positions, normals,
-                                                   config.clearance_candidates)  # (m, k)
-        intrusion = below = np.zeros(residuals.shape)
-        if config.clearance_weight > 0 or self.support is not None:
+        candidates = config.clearance_candidates * (
+            1 if self.approach is None else APPROACH_CANDIDATES)
+        residuals, samples = self.manifold.nearest(positions, normals, candidates)  # (m, k)
+        intrusion = below = outside = np.zeros(residuals.shape)
+        if config.clearance_weight > 0 or self.support is not None or self.approach is not None:
             candidates = samples.shape[1]
             rotations, translations = align_pads(
                 np.repeat(positions, candidates, axis=0), np.repeat(normals, candidates, axis=0),
@@ -217,13 +236,17 @@ class GraspObjective:
                 below = np.maximum(self.support_margin - palm_height(
                     self.support.normal, self.support.offset, rotations, translations),
                     0.0).reshape(count, -1)
+            if self.approach is not None:
+                outside = self.approach.violation(rotations, translations,
+                                                  self.torque_scale).reshape(count, -1)
         cost = (config.reachability_weight * residuals
-                + config.clearance_weight * (intrusion + below))
+                + config.clearance_weight * (intrusion + below)
+                + max(config.clearance_weight, OUTSIDE_WEIGHT) * outside)
         best = np.argmin(cost, axis=1)
         rows = np.arange(count)
         return [(wrenches[k], (float(residuals[k, b]), int(samples[k, b]),
                                float(intrusion[k, b]), float(below[k, b]),
-                               float(cost[k, b])))
+                               float(outside[k, b]), float(cost[k, b])))
                 for k, b in zip(rows, best)]
 
 
