@@ -86,11 +86,16 @@ def test_a_changed_config_is_never_served_stale_preparation(manifold, mug_view):
 
 
 def test_every_setting_preparation_reads_is_in_its_key(manifold, mug_view):
-    """Each field of each stage config preparation reads, changed alone, changes the key."""
+    """Each field of each stage config preparation reads, changed alone, changes the key;
+    so does the object a request names."""
+    from fingertip_grasp_ros.core.perception.target import ObjectTarget
     base = PreparationSettings.of(PlannerConfig())
     from fingertip_grasp_ros.core.planner_preparation import preparation_key
     keys = {preparation_key('d', base)}
+    stages = [stage for stage in base if stage is not None]  # the target: None by default
     for index, stage in enumerate(base):
+        if stage is None:
+            continue
         for item in fields(stage):
             value = getattr(stage, item.name)
             if isinstance(value, str):
@@ -105,7 +110,11 @@ def test_every_setting_preparation_reads_is_in_its_key(manifold, mug_view):
             changed = base._replace(**{base._fields[index]: replace(stage,
                                                                     **{item.name: other})})
             keys.add(preparation_key('d', changed))
-    assert len(keys) == 1 + sum(len(fields(stage)) for stage in base)
+    assert len(keys) == 1 + sum(len(fields(stage)) for stage in stages)
+    for target in (ObjectTarget(point=(0, 0, 1)), ObjectTarget(point=(0, 0, 1.01)),
+                   ObjectTarget(indices=(1, 2)), ObjectTarget(roi=(0, 0, 4, 4))):
+        keys.add(preparation_key('d', PreparationSettings.of(PlannerConfig(), target)))
+    assert len(keys) == 5 + sum(len(fields(stage)) for stage in stages)
 
 
 def test_one_seed_on_one_cloud_gives_one_plan(manifold, milk_box_cloud):
