@@ -16,6 +16,8 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>tf2_msgs</exec_depend>
   <!-- In this repository: interfaces/fingertip_grasp_interfaces (docs/interfaces.md). -->
   <exec_depend>fingertip_grasp_interfaces</exec_depend>

@@ -131,6 +131,10 @@
     time_budget: 10.0
     # k best distinct grasps published on grasp/candidates; an integer in [1, 100]
     grasp_count: 1
+    # the hand trajectory closes every flexion joint this far past the grasp; a number in [0, 0.5] rad
+    trajectory_squeeze: 0.1
+    # the palm path lifts the object this far along up; a number in [0, 1] m
+    lift_distance: 0.1
     # plan every new cloud as it arrives (latest wins)
     auto_plan: true
     # seconds a plan may take before it stops with a timeout; a number in (0, 3600] s

@@ -18,6 +18,7 @@ import time
 from dataclasses import replace
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 from fingertip_grasp_ros.core.grasp.disturbance import hull_mass
@@ -26,6 +27,8 @@ from fingertip_grasp_ros.core.grasp.realize import Realizer
 from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
 from fingertip_grasp_ros.core.hand.approach import ApproachConstraint
 from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES
+from fingertip_grasp_ros.core.hand.trajectory import (
+    PREGRASP_DISTANCE, ExecutionConfig, hand_trajectory, palm_path)
 from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
 from fingertip_grasp_ros.core.hand.reachability import load_or_build_manifold
 from fingertip_grasp_ros.core.perception.target import ObjectTarget
@@ -238,7 +241,8 @@ class GraspPlanner:
         ranked = sorted(found, key=lambda k: (-found[k][0].observed_contacts,
                                               round(found[k][0].unbalanced, 1),
                                               -found[k][0].psi))[:config.grasp_count]
-        result.grasps = [found[key][0] for key in ranked]
+        result.grasps = [_execution_ready(found[key][0], config.stage(ExecutionConfig),
+                                          _up(prepared, cloud)) for key in ranked]
         result.success = bool(ranked)
         if result.success:
             result.reason = ''
@@ -342,6 +346,28 @@ class GraspPlanner:
             if len(found) >= config.grasp_count:
                 break
         return found
+
+
+def _up(prepared: PreparedCloud, cloud: PointCloud):
+    """Up in the cloud's frame (3,): the scene's up (the support's normal, or the one given),
+    the cloud's, or None when nothing says."""
+    scene = prepared.scene
+    if scene.up is not None:
+        return np.asarray(scene.up.direction, dtype=float)
+    if scene.plane is not None:
+        return np.asarray(scene.plane.normal, dtype=float)
+    return None if cloud.up is None else np.asarray(cloud.up, dtype=float)
+
+
+def _execution_ready(grasp: Grasp, execution: ExecutionConfig, up) -> Grasp:
+    """``grasp`` with its hand trajectory and palm path; without an up the lift goes back
+    the way the palm came."""
+    if up is None:
+        up = -Rotation.from_quat(grasp.quat_xyzw).as_matrix()[:, 2]
+    return replace(grasp, trajectory=hand_trajectory(
+        grasp.preshape_positions, grasp.joint_positions, execution.trajectory_squeeze),
+        palm_path=palm_path(grasp.position, grasp.quat_xyzw, up, PREGRASP_DISTANCE,
+                            execution.lift_distance))
 
 
 def seeded_generator(seed: int, digest: str) -> np.random.Generator:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from fingertip_grasp_ros.core.geometry.depth_image import DepthCleanupConfig
 from fingertip_grasp_ros.core.grasp.realization_config import RealizationConfig
 from fingertip_grasp_ros.core.hand.reachability import ReachabilityConfig
+from fingertip_grasp_ros.core.hand.trajectory import ExecutionConfig
 from fingertip_grasp_ros.core.perception.completion import CompletionConfig
 from fingertip_grasp_ros.core.perception.scene import SceneConfig
 from fingertip_grasp_ros.core.space.fingertip_space import (
@@ -97,7 +98,7 @@ class RoundsConfig:
 @dataclass(frozen=True)
 @flat_config(PreparationConfig, DepthCleanupConfig, SceneConfig, CompletionConfig,
              FingertipSpaceConfig, HierarchyConfig, SearchConfig, RealizationConfig,
-             ReachabilityConfig, RoundsConfig)
+             ReachabilityConfig, RoundsConfig, ExecutionConfig)
 class PlannerConfig:
     """Every public tunable of the planner, with its default, unit and valid range.
 
@@ -111,7 +112,8 @@ class PlannerConfig:
     :class:`~fingertip_grasp_ros.core.space.search.SearchConfig`,
     :class:`~fingertip_grasp_ros.core.grasp.realize.RealizationConfig`,
     :class:`~fingertip_grasp_ros.core.hand.reachability.ReachabilityConfig` (``samples`` as
-    ``reachability_samples``), :class:`RoundsConfig`), of the same name, default and range;
+    ``reachability_samples``), :class:`RoundsConfig`,
+    :class:`~fingertip_grasp_ros.core.hand.trajectory.ExecutionConfig`), of the same name, default and range;
     see them for what each means. ``stage(cls)`` builds one stage's config from these fields.
     ``PlannerConfig(fingertip_radius=0.026, grasp_count=3)`` sets any of them by keyword.
     """

@@ -55,6 +55,11 @@ class Grasp:
         unresisted (0: it resists them all).
     mass : float
         The object's mass (kg) the checks took.
+    trajectory : HandTrajectory or None
+        The hand's joint trajectory: open to the pre-shape, close, squeeze
+        (:mod:`~fingertip_grasp_ros.core.hand.trajectory`).
+    palm_path : PalmPath or None
+        The palm's poses, pre-grasp, grasp and lift, in ``frame_id``.
     """
 
     joint_names: tuple
@@ -74,6 +79,8 @@ class Grasp:
     unbalanced: float = float('nan')
     load_residual: float = float('nan')
     mass: float = float('nan')
+    trajectory: object = None
+    palm_path: object = None
 
     @property
     def observed_contacts(self) -> int:
@@ -97,6 +104,8 @@ class Grasp:
             'contact_observed': [bool(v) for v in self.contact_observed],
             'unbalanced_weights': self.unbalanced, 'load_residual': self.load_residual,
             'mass': self.mass,
+            'trajectory': None if self.trajectory is None else self.trajectory.to_dict(),
+            'palm_path': None if self.palm_path is None else self.palm_path.to_dict(),
         }
 
 

@@ -13,7 +13,9 @@ import math
 import numpy as np
 from scipy.spatial.transform import Rotation
 from geometry_msgs.msg import Point, Pose, PoseArray, PoseStamped, Quaternion, Vector3
+from builtin_interfaces.msg import Duration
 from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -180,3 +182,19 @@ def unbalanced_wrench(grasp: Grasp) -> float:
     share = float(getattr(grasp, 'unbalanced', math.nan))
     mass = float(getattr(grasp, 'mass', math.nan))
     return share * mass * GRAVITY if math.isfinite(share) and math.isfinite(mass) else math.nan
+
+
+def joint_trajectory_message(trajectory, header: Header | None = None) -> JointTrajectory:
+    """A ``trajectory_msgs/JointTrajectory`` of a grasp's
+    :class:`~fingertip_grasp_ros.core.hand.trajectory.HandTrajectory`, for a hand's
+    ``JointTrajectoryController``. The header's stamp is left as given (zero: start now)."""
+    def duration(seconds: float) -> Duration:
+        whole = int(math.floor(seconds))
+        return Duration(sec=whole, nanosec=min(int(round((seconds - whole) * 1e9)), 999999999))
+    return JointTrajectory(
+        header=Header() if header is None else header,
+        joint_names=list(trajectory.joint_names),
+        points=[JointTrajectoryPoint(positions=[float(v) for v in p.positions],
+                                     velocities=[float(v) for v in p.velocities],
+                                     time_from_start=duration(p.time_from_start))
+                for p in trajectory.points])

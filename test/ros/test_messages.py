@@ -84,3 +84,20 @@ def test_the_typed_grasp_carries_the_unbalanced_wrench_in_newtons_or_nan():
     assert grasp_message(weighed, header, 0.1).unbalanced_wrench == pytest.approx(0.981)
     message = grasp_message(weighed, header, 0.1)
     assert message.pregrasp_pose.pose.position.z == pytest.approx(-0.1)  # back along z
+
+
+def test_a_hand_trajectory_becomes_a_joint_trajectory_a_controller_plays():
+    from rclpy.serialization import deserialize_message, serialize_message
+    from trajectory_msgs.msg import JointTrajectory
+    from fingertip_grasp_ros.core.hand.trajectory import FLEXION, hand_trajectory
+    preshape = np.array([0.3, 0.4, 0.13, 0.3, 0.4, 0.13, 0.5, 0.17])
+    trajectory = hand_trajectory(preshape, preshape + 0.5 * FLEXION, 0.1)
+    message = messages.joint_trajectory_message(trajectory, Header(frame_id='camera'))
+    again = deserialize_message(serialize_message(message), JointTrajectory)
+    assert list(again.joint_names) == list(JOINT_NAMES) and again.header.frame_id == 'camera'
+    assert len(again.points) == len(trajectory.points)
+    for point, source in zip(again.points, trajectory.points):
+        assert_allclose(point.positions, source.positions)
+        assert_allclose(point.velocities, source.velocities)
+        seconds = point.time_from_start.sec + point.time_from_start.nanosec * 1e-9
+        assert seconds == pytest.approx(source.time_from_start, abs=1e-9)

@@ -67,6 +67,9 @@ def test_plan_writes_json_picture_and_trace(tmp_path, capsys, manifold):
     assert len(grasp['joint_names']) == len(grasp['joint_positions']) == 8
     assert len(grasp['pose']['orientation_xyzw']) == 4 and grasp['pose']['frame_id'] == 'object'
     assert grasp['quality'] > 0 and len(grasp['contacts']) == 3
+    last = grasp['trajectory']['points'][-1]  # closed plus the squeeze, at rest
+    assert last['time_from_start'] > 0 and last['velocities'] == [0.0] * 8
+    assert set(grasp['palm_path']) == {'pregrasp', 'grasp', 'lift'}
     for name in ('image', 'trace'):
         assert paths[name].read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
     assert 'grasp 1: Q' in out
