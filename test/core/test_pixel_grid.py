@@ -55,7 +55,7 @@ def test_the_visibility_map_of_the_window_around_the_object_is_the_whole_frames(
     cloud, scene = views[(640, 480)]
     working = estimate_normals(voxel_downsample(scene.target, WORKING_VOXEL), radius=0.01)
     window = around_window(cloud, working)
-    assert len(window) <= len(cloud)
+    assert len(window) < 0.9 * len(cloud)  # the table far from the object left out
     whole = view_evidence(cloud, scene, working.points, 0.005)
     part = view_evidence(window, scene, working.points, 0.005)
     probes = working.points + np.random.default_rng(1).normal(0.0, 0.02, working.points.shape)

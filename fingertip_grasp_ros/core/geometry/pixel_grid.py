@@ -18,9 +18,15 @@ from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 #: degree field of view gives 0.6 m away (stride 1 there).
 GRID_SPACING = 0.001
 #: The window of :func:`around_window`, as a multiple of the object's pixel diagonal from its
-#: centre: the visibility map keeps as much again as the object's image on every side, in a
-#: basis that may be turned about the optical axis (1.5 * sqrt(2) + 0.5, rounded up).
+#: centre, for a cloud whose view axis is not its optical axis: the visibility map keeps as
+#: much again as the object's image on every side, in a basis that may be turned about the
+#: view axis (1.5 * sqrt(2) + 0.5, rounded up).
 _WINDOW_REACH = 2.7
+#: Pixels added to the window on every side against rounding.
+_WINDOW_MARGIN = 2
+#: The optical frame's view axis (x right, y down, z ahead): there the visibility map's
+#: image basis is the pixel grid's, turned by a right angle.
+_OPTICAL_AXIS = np.array([0.0, 0.0, 1.0])
 
 
 def pixel_spacing(cloud: PointCloud) -> float:
@@ -69,16 +75,21 @@ def thin_on_grid(cloud: PointCloud, stride: int) -> PointCloud:
 
 def around_window(cloud: PointCloud, around: PointCloud, stride: int = 1) -> PointCloud:
     """The points of ``cloud`` (an organised view) whose pixels lie near those of ``around``
-    (an object of the same view): within :data:`_WINDOW_REACH` times the object's pixel
-    diagonal of its centre, on every ``stride``-th row and column. ``cloud`` thinned only
-    when either has no pixels."""
+    (an object of the same view), on every ``stride``-th row and column: in the optical frame
+    the object's pixel box with as much again on every side (what
+    :class:`~fingertip_grasp_ros.core.perception.completion.VisibilityMap` keeps of it),
+    otherwise within :data:`_WINDOW_REACH` times the object's pixel diagonal of its centre.
+    ``cloud`` thinned only when either has no pixels."""
     if cloud.pixels is None or around.pixels is None or len(around) == 0:
         return thin_on_grid(cloud, stride)
     low, high = around.pixels.min(axis=0), around.pixels.max(axis=0)
     centre = (low + high) / 2.0
-    reach = _WINDOW_REACH * max(float(np.linalg.norm(high - low)), 1.0)
+    if cloud.view_axis is not None and np.allclose(cloud.view_axis, _OPTICAL_AXIS):
+        reach = 1.5 * (high - low) + _WINDOW_MARGIN  # the map's own box, in pixels
+    else:
+        reach = np.full(2, _WINDOW_REACH * max(float(np.linalg.norm(high - low)), 1.0))
     rows, cols = cloud.pixels[:, 0], cloud.pixels[:, 1]
-    near = ((np.abs(rows - centre[0]) <= reach) & (np.abs(cols - centre[1]) <= reach))
+    near = ((np.abs(rows - centre[0]) <= reach[0]) & (np.abs(cols - centre[1]) <= reach[1]))
     if stride > 1:
         near &= (rows % stride == 0) & (cols % stride == 0)
     return cloud.subset(near)
