@@ -23,8 +23,12 @@ def transformed_grasp(grasp: Grasp, transform, frame_id: str) -> Grasp:
     """``grasp`` in ``frame_id``; ``transform`` (a RigidTransform) maps its frame to it."""
     rotation = np.asarray(transform.rotation)
     quat = (Rotation.from_matrix(rotation) * Rotation.from_quat(grasp.quat_xyzw)).as_quat()
-    return replace(grasp, position=transform.apply(grasp.position),
-                   quat_xyzw=quat / np.linalg.norm(quat),
+    quat = quat / np.linalg.norm(quat)
+    path = grasp.palm_path  # its poses move with the grasp (the joint trajectory has no frame)
+    if path is not None:
+        path = replace(path, positions=transform.apply(path.positions), quat_xyzw=quat)
+    return replace(grasp, position=transform.apply(grasp.position), quat_xyzw=quat,
                    contacts=transform.apply(grasp.contacts),
                    contact_normals=np.asarray(grasp.contact_normals) @ rotation.T,
-                   target_contacts=transform.apply(grasp.target_contacts), frame_id=frame_id)
+                   target_contacts=transform.apply(grasp.target_contacts), frame_id=frame_id,
+                   palm_path=path)

@@ -101,3 +101,18 @@ def test_a_hand_trajectory_becomes_a_joint_trajectory_a_controller_plays():
         assert_allclose(point.velocities, source.velocities)
         seconds = point.time_from_start.sec + point.time_from_start.nanosec * 1e-9
         assert seconds == pytest.approx(source.time_from_start, abs=1e-9)
+
+
+def test_a_grasp_moved_to_another_frame_takes_its_palm_path_along(grasp):
+    from dataclasses import replace
+    from fingertip_grasp_ros.core.geometry.transform_buffer import RigidTransform
+    from fingertip_grasp_ros.core.hand.trajectory import palm_path
+    from fingertip_grasp_ros.ros.grasp_frames import transformed_grasp
+    up = np.array([0.0, 0.0, 1.0])
+    planned = replace(grasp, palm_path=palm_path(grasp.position, grasp.quat_xyzw, up, 0.1, 0.1))
+    turn = Rotation.from_euler('z', 90, degrees=True).as_matrix()
+    moved = transformed_grasp(planned, RigidTransform(turn, np.array([1.0, 0.0, 0.0])), 'base')
+    assert_allclose(moved.palm_path.positions[1], moved.position)
+    assert_allclose(moved.palm_path.quat_xyzw, moved.quat_xyzw)
+    assert_allclose(moved.palm_path.positions[2] - moved.palm_path.positions[1],
+                    0.1 * (turn @ up), atol=1e-12)
