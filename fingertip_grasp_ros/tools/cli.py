@@ -209,6 +209,7 @@ def _command_demo(args) -> int:
     args.object, args.cloud, args.partial, args.noise = 'bunny', None, False, 0.0
     args.view, args.table, args.completion = None, False, 'mirror'
     args.segmented, args.viewpoint, args.up = False, 'file', None
+    args.target, args.approach, args.palm_box = None, None, None
     args.image = os.path.join(args.out, 'bunny_grasp.png')
     args.trace = os.path.join(args.out, 'bunny_trace.png')
     args.json = os.path.join(args.out, 'bunny_grasp.json')

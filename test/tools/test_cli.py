@@ -122,3 +122,12 @@ def test_plan_approach_and_palm_box_are_kept_or_named(tmp_path, capsys, manifold
     assert asked['half_angle'] == 60 and asked['palm_box'] == [[5, 5, 5], [6, 6, 6]]
     assert main(['plan', '--object', 'milk_box', '--approach=0,0,0,30']) == 2
     assert '--approach: an approach direction' in capsys.readouterr().err
+
+
+def test_demo_plans_the_bunny_and_writes_its_three_outputs(tmp_path, capsys, manifold):
+    # The README's first command: every option the plan command reads must be set by the demo.
+    status = main(['demo', '--out', str(tmp_path)])
+    printed = capsys.readouterr()
+    assert status == 0, printed.err
+    for name in ('bunny_grasp.png', 'bunny_trace.png', 'bunny_grasp.json'):
+        assert (tmp_path / name).stat().st_size > 0, name
