@@ -70,6 +70,15 @@ class FingerDrive:
         if not self.breakaway_torque > 0:
             raise ValueError(f'breakaway_torque must be > 0, got {self.breakaway_torque}')
 
+    def stall_torque(self, joint: str, urdf_effort: float) -> float:
+        """The stall torque (N m) this drive gives ``joint``, whose URDF effort is
+        ``urdf_effort``: the spread is held at 10 times its URDF effort unless told."""
+        if 'spread' in joint:
+            return self.spread_effort or 10 * urdf_effort
+        if 'proximal' in joint:
+            return self.proximal_effort or urdf_effort
+        return self.distal_effort or urdf_effort
+
 
 #: The BH8-282 closing in a fingertip grasp (docs/hold.md): the TorqueSwitch lets go of the
 #: proximal link, the distal presses with its 1 N m stall torque (Barrett: 20 N at 5 cm), the

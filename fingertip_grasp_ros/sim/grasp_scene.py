@@ -153,12 +153,7 @@ class GraspScene:
     # -- efforts -----------------------------------------------------------------------------
     def effort(self, joint: str) -> float:
         """The stall torque (N m) the drive gives ``joint``."""
-        drive = self.drive
-        if 'spread' in joint:
-            return drive.spread_effort or 10 * self._efforts[joint]
-        if 'proximal' in joint:
-            return drive.proximal_effort or self._efforts[joint]
-        return drive.distal_effort or self._efforts[joint]
+        return self.drive.stall_torque(joint, self._efforts[joint])
 
     def _locked_effort(self, joint: str) -> float:
         return self.drive.locked_effort or self._efforts[joint]

@@ -102,12 +102,7 @@ class MujocoGraspScene:
     # -- efforts -----------------------------------------------------------------------------
     def effort(self, joint: str) -> float:
         """The stall torque (N m) the drive gives ``joint`` (as the pybullet scene)."""
-        drive = self.drive
-        if 'spread' in joint:
-            return drive.spread_effort or 10 * HAND_URDF_EFFORTS[joint]
-        if 'proximal' in joint:
-            return drive.proximal_effort or HAND_URDF_EFFORTS[joint]
-        return drive.distal_effort or HAND_URDF_EFFORTS[joint]
+        return self.drive.stall_torque(joint, HAND_URDF_EFFORTS[joint])
 
     def _set_effort(self, joint: str, effort: float) -> None:
         self.model.actuator_forcerange[self._actuator[joint]] = (-effort, effort)

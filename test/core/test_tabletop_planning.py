@@ -57,7 +57,7 @@ def test_one_frame_of_an_object_on_a_table_gives_a_grasp_that_is_stable_on_it(
             lowest = min(c.distance for c in hand.support_contacts(0.2))
         assert not execution.hand_in_table and lowest > 0.0  # above the table, always
         stable.append(True if execution.stable else execution.reason)
-    assert True in stable, stable
+    assert stable.count(True) >= 1, stable  # at least one stable grasp on the true mesh
 
 
 def test_without_completion_one_frame_says_which_side_is_missing(frames, manifold):

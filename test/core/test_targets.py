@@ -118,7 +118,7 @@ def test_a_plan_asked_for_the_second_object_grasps_the_second_object(manifold, m
             on_box, on_mug = tree.query(grasp.contacts)[0], mug_tree.query(grasp.contacts)[0]
             assert np.all(on_box < on_mug) and np.all(on_box < 0.1), (on_box, on_mug)
         found.append(result.success or result.reason)
-    assert True in found, found
+    assert found.count(True) >= 1, found  # at least one seed plans a grasp of the box
 
 
 def test_a_plan_asked_for_nothing_answers_no_object(manifold, mug_and_box):

@@ -61,7 +61,8 @@ def grasp_counts(bag: str) -> dict:
 
 
 def start(*arguments) -> subprocess.Popen:
-    """``fingertip-grasp`` in a session of its own, as a shell runs a foreground job."""
+    """``fingertip-grasp`` in a process group of its own (setsid), as a shell runs a foreground
+    job."""
     return subprocess.Popen([COMMAND, *arguments], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env=dict(os.environ),
                             start_new_session=True)

@@ -94,7 +94,7 @@ def main(out: str) -> None:
     report['ray_written'] = list(on_ray.written)
     evaluate(out_dir=os.path.join(out, 'evaluate_ray'), backend=RayBackend(), **evaluation)
     ray.shutdown()
-    shutil.rmtree(ray_files, ignore_errors=True)  # the session's logs and sockets
+    shutil.rmtree(ray_files, ignore_errors=True)  # Ray's temporary folder: its logs and sockets
     report['local_rows'] = dataset_rows(os.path.join(out, 'local'))
     report['ray_rows'] = dataset_rows(os.path.join(out, 'ray'))
     report['evaluate_local'] = _read_records(os.path.join(out, 'evaluate_local', 'runs.jsonl'))
