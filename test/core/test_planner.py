@@ -136,9 +136,11 @@ def test_config_is_one_source_with_ranges():
 def test_a_deadline_stops_a_plan_inside_its_round(milk_box_cloud, manifold):
     """No grasp can pass Q > 0.99, so without the deadline the planner would run 100 rounds;
     with it, the plan stops mid-round: the round it was in ends with no verdict of its own.
-    (How soon after the deadline is a time on a shared machine: bench/, not a test.)"""
+    A search of 100 000 iterations outlasts the deadline on any machine, so the deadline falls
+    inside a round, not between two. (How soon after the deadline is a time: bench/.)"""
     import time
-    config = PlannerConfig(min_quality=0.99, max_rounds=100, time_budget=600)
+    config = PlannerConfig(min_quality=0.99, max_rounds=100, time_budget=600,
+                           max_iterations=100000)
     with GraspPlanner(config, manifold=manifold) as planner:
         planner.prepare(milk_box_cloud)  # the once-per-cloud work is not what is timed
         result = planner.plan(milk_box_cloud, rng=np.random.default_rng(0),
