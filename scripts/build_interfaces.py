@@ -1,6 +1,6 @@
 """Build the interface packages under interfaces/ with rosidl and install them into the venv.
 
-    .venv/bin/python scripts/build_interfaces.py
+    .venv/bin/python scripts/build_interfaces.py [--packages moveit_msgs ...]
 
 `make` runs this after installing the pinned wheels (requirements-interfaces.txt holds the
 build-time ones), and again whenever a .msg, .srv, .action, CMakeLists.txt or package.xml
@@ -16,8 +16,8 @@ under interfaces/ changes. Steps:
 3. A fresh interpreter imports the generated Python types, with no environment variables set:
    the wheels' start-up hook finds the libraries in <venv>/lib.
 
-tf2_msgs is built here only: in a ROS workspace the installed tf2_msgs must be used
-(interfaces/tf2_msgs/COLCON_IGNORE keeps colcon away from it).
+tf2_msgs and moveit_msgs are built here only: in a ROS workspace the installed ones must be
+used (their COLCON_IGNORE keeps colcon away from them).
 """
 from __future__ import annotations
 
@@ -32,12 +32,16 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-#: Built in this order (neither depends on the other).
-PACKAGES = ('tf2_msgs', 'fingertip_grasp_interfaces')
-#: Python modules the build must make importable, one per package.
-IMPORT_CHECK = ('import tf2_msgs.msg; '
-                'import fingertip_grasp_interfaces.msg, fingertip_grasp_interfaces.srv, '
-                'fingertip_grasp_interfaces.action')
+#: Built in this order (none depends on another).
+PACKAGES = ('tf2_msgs', 'moveit_msgs', 'fingertip_grasp_interfaces')
+#: What the build must make importable, per package.
+IMPORT_CHECK = {
+    'tf2_msgs': 'import tf2_msgs.msg',
+    'moveit_msgs': 'import moveit_msgs.msg',
+    'fingertip_grasp_interfaces': 'import fingertip_grasp_interfaces.msg, '
+                                  'fingertip_grasp_interfaces.srv, '
+                                  'fingertip_grasp_interfaces.action',
+}
 _PYTHON_INCLUDE = re.compile(r'.*/include/python3\.\d+$')
 _NUMPY_INCLUDE = re.compile(r'.*/numpy/(_core|core)/include$')
 _INCLUDE_PROPERTY = re.compile(r'(INTERFACE_INCLUDE_DIRECTORIES ")([^"]*)(")')
@@ -160,12 +164,14 @@ def build_package(name: str, prefix: Path, build_base: Path, jobs: int, env: dic
     return seconds
 
 
-def check_imports(prefix: Path) -> None:
-    """The generated types import from the venv's interpreter with a clean environment."""
+def check_imports(prefix: Path, packages) -> None:
+    """The generated types of ``packages`` import from the venv's interpreter with a clean
+    environment."""
     env = {key: value for key, value in os.environ.items()
            if key not in ('PYTHONPATH', 'LD_LIBRARY_PATH', 'AMENT_PREFIX_PATH',
                           'CMAKE_PREFIX_PATH', '_ROS_WHEELS_BOOTSTRAP_COMPLETE')}
-    result = subprocess.run([sys.executable, '-c', IMPORT_CHECK], env=env,
+    check = '; '.join(IMPORT_CHECK[name] for name in packages)
+    result = subprocess.run([sys.executable, '-c', check], env=env,
                             capture_output=True, text=True)
     if result.returncode != 0:
         raise SystemExit(f'build_interfaces: the built types do not import from {prefix}:\n'
@@ -180,7 +186,11 @@ def main(argv=None) -> None:
                         help='where the CMake build trees go (default: build/interfaces)')
     parser.add_argument('--jobs', type=int, default=os.cpu_count() or 1,
                         help='parallel compile jobs (default: the CPU count)')
+    parser.add_argument('--packages', nargs='+', choices=PACKAGES, metavar='PACKAGE',
+                        help=f'build only these, in the usual order (default: all of '
+                             f'{", ".join(PACKAGES)})')
     args = parser.parse_args(argv)
+    packages = [name for name in PACKAGES if args.packages is None or name in args.packages]
     prefix = args.prefix.resolve()
     if prefix == Path(sys.base_prefix).resolve():
         raise SystemExit('build_interfaces: run this with the venv\'s python '
@@ -191,18 +201,18 @@ def main(argv=None) -> None:
         print(f'build_interfaces: pointed {changed} rosidl_generator_py CMake exports at '
               f'{sysconfig.get_paths()["include"]}')
     env = build_environment(prefix)
-    print(f'build_interfaces: generating and compiling {", ".join(PACKAGES)} with rosidl and '
+    print(f'build_interfaces: generating and compiling {", ".join(packages)} with rosidl and '
           f'CMake (about a minute on 2 cores the first time, seconds when nothing changed; '
           f'logs in {args.build_base}/<package>/build.log)', flush=True)
     total = 0.0
-    for name in PACKAGES:
+    for name in packages:
         print(f'build_interfaces: {name}: configure, build, install ...', flush=True)
         seconds = build_package(name, prefix, args.build_base.resolve(), args.jobs, env)
         total += sum(seconds.values())
         steps = ', '.join(f'{step} {value:.1f} s' for step, value in seconds.items())
         print(f'build_interfaces: {name} installed into {prefix} ({cmake_generator()}: '
               f'{steps})', flush=True)
-    check_imports(prefix)
+    check_imports(prefix, packages)
     print(f'build_interfaces: done in {total:.1f} s')
 
 

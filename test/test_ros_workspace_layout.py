@@ -3,8 +3,8 @@ finds planner_node, and the generated types import from the install tree.
 
 The repository is cloned into ``src/fingertip_grasp_ros``; colcon does not look for packages
 inside a package, so the interfaces folder is a second base path (docs/interfaces.md):
-``colcon build --base-paths src src/fingertip_grasp_ros/interfaces``. interfaces/tf2_msgs has a
-COLCON_IGNORE: the workspace uses the installed tf2_msgs.
+``colcon build --base-paths src src/fingertip_grasp_ros/interfaces``. interfaces/tf2_msgs and
+interfaces/moveit_msgs have a COLCON_IGNORE: the workspace uses the installed ones.
 
 The venv stands in for the ROS installation (``source /opt/ros/jazzy/setup.bash``): its prefix is
 AMENT_PREFIX_PATH and CMAKE_PREFIX_PATH, and its bin/ comes first on PATH. colcon builds once
@@ -129,13 +129,14 @@ def setup_sh_environment(install: Path) -> dict:
     return env
 
 
-def test_colcon_builds_the_interfaces_package_and_skips_tf2_msgs(install_tree):
+def test_colcon_builds_the_interfaces_package_and_skips_tf2_and_moveit_msgs(install_tree):
     prefix = install_tree / INTERFACES
     assert (prefix / 'share/ament_index/resource_index/packages' / INTERFACES).is_file()
     assert (prefix / 'share/ament_index/resource_index/rosidl_interfaces' / INTERFACES).is_file()
     for interface in ('msg/Grasp.msg', 'srv/PlanGrasp.srv', 'action/PlanGrasp.action'):
         assert (prefix / 'share' / INTERFACES / interface).is_file(), interface
-    assert not (install_tree / 'tf2_msgs').exists()  # COLCON_IGNORE: the system's is used
+    for ignored in ('tf2_msgs', 'moveit_msgs'):  # COLCON_IGNORE: the system's are used
+        assert not (install_tree / ignored).exists(), ignored
 
 
 IMPORT_FROM_INSTALL = """
