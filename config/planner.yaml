@@ -161,3 +161,5 @@
     fuse_clouds: 1
     # an automatic plan first re-validates the current grasp on the new cloud (same object in the same place, contacts on its surface, force closure, no points inside the hand) and plans anew only when that fails
     track_grasps: true
+    # publish each plan's grasps as moveit_msgs/msg/Grasp on grasp/moveit (offered only where moveit_msgs is importable)
+    publish_moveit_grasps: true

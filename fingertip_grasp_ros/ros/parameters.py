@@ -103,6 +103,9 @@ NODE_PARAMETERS = (
                   'an automatic plan first re-validates the current grasp on the new cloud '
                   '(same object in the same place, contacts on its surface, force closure, no '
                   'points inside the hand) and plans anew only when that fails'),
+    NodeParameter('publish_moveit_grasps', True, None,
+                  'publish each plan\'s grasps as moveit_msgs/msg/Grasp on grasp/moveit '
+                  '(offered only where moveit_msgs is importable)'),
 )
 
 

@@ -43,6 +43,7 @@ from fingertip_grasp_ros.core.hand.reachability import load_or_build_manifold, m
 from fingertip_grasp_ros.core.hand.urdf import UrdfModel
 from fingertip_grasp_ros.ros import messages
 from fingertip_grasp_ros.ros.dds_profile import use_large_cloud_profile
+from fingertip_grasp_ros.ros.moveit_topic import MoveItGraspTopic
 from fingertip_grasp_ros.ros.delivery_order import (
     SETTLES_CANCELS, CloudIntake, SettlingActionServer)
 from fingertip_grasp_ros.ros.parameters import ParameterBinding
@@ -87,6 +88,7 @@ class PlannerNode(Node):
         self._preshape_pub = self.create_publisher(JointState, 'grasp/preshape', RESULT_QOS)
         self._candidates_pub = self.create_publisher(PoseArray, 'grasp/candidates', RESULT_QOS)
         self._markers_pub = self.create_publisher(MarkerArray, 'grasp/markers', RESULT_QOS)
+        self._moveit = MoveItGraspTopic(self, log=self._log)
         self._tf = TransformListener(self)
         self._worker = PlanWorker(
             config, self._binding.settings, manifold, lookup=self._lookup,
@@ -184,6 +186,8 @@ class PlannerNode(Node):
         self._preshape_pub.publish(messages.joint_state(grasp, header, preshape=True))
         self._candidates_pub.publish(messages.pose_array(publication.grasps, header))
         self._markers_pub.publish(markers)
+        self._moveit.publish(publication.grasps, header,
+                             self._binding.settings['publish_moveit_grasps'])
         cloud = publication.cloud_header
         self.get_logger().info(f"grasp of cloud '{cloud.frame_id}' @ {stamp_text(cloud.stamp)} "
                                f"published in '{publication.frame}': "
@@ -336,7 +340,8 @@ USAGE = """Hierarchical Fingertip Space grasp planner for the Barrett hand.
       -p fingertip_radius:=0.026 --params-file share/fingertip_grasp_ros/config/planner.yaml]
 
 Subscribes:  points (sensor_msgs/PointCloud2), /tf, /tf_static
-Publishes:   grasp/pose, grasp/joint_states, grasp/preshape, grasp/candidates, grasp/markers
+Publishes:   grasp/pose, grasp/joint_states, grasp/preshape, grasp/candidates, grasp/markers,
+             grasp/moveit (moveit_msgs/msg/Grasp, where moveit_msgs is importable)
 Services:    plan_grasp_typed (fingertip_grasp_interfaces/srv/PlanGrasp),
              plan_grasp (std_srvs/srv/Trigger), reset_fusion (std_srvs/srv/Trigger)
 Action:      plan_grasp (fingertip_grasp_interfaces/action/PlanGrasp)

@@ -24,7 +24,8 @@ def test_every_topic_service_action_and_reason_is_documented():
     from fingertip_grasp_ros.ros.plan_jobs import REASONS
     text = DOCS.read_text()
     for name in ('`points`', '`/tf`', '`/tf_static`', '`grasp/pose`', '`grasp/joint_states`',
-                 '`grasp/preshape`', '`grasp/candidates`', '`grasp/markers`', '`plan_grasp`',
+                 '`grasp/preshape`', '`grasp/candidates`', '`grasp/markers`', '`grasp/moveit`',
+                 '`plan_grasp`',
                  '`plan_grasp_typed`', '`reset_fusion`',
                  '`fingertip_grasp_interfaces/action/PlanGrasp`',
                  'fastdds_large_clouds.xml', 'FASTRTPS_DEFAULT_PROFILES_FILE'):
