@@ -11,7 +11,8 @@ How the grasp's execution-ready parts fill the message (all in ``header``'s fram
 - ``pre_grasp_posture``: the hand's trajectory up to the pre-shape (one point, ending at rest:
   the arm then approaches with the hand still);
 - ``grasp_posture``: the rest of it, timed from the pre-shape: the grasp's joints, then the
-  squeezed joints (positions and velocities, no efforts);
+  squeezed joints (positions and velocities; no efforts, which a ``JointTrajectoryController``
+  without an effort command interface refuses);
 - ``grasp_pose``: the palm frame (``palm_link``). MoveIt takes the pose of the end-effector's
   parent link: where the hand is mounted on a wrist link other than ``palm_link``, the fixed
   mount transform is the user's to apply;
