@@ -169,6 +169,20 @@ class GraspScene:
                                        maxVelocity=float(velocity), physicsClientId=self.client)
 
     # -- closing -----------------------------------------------------------------------------
+    joint_names = tuple(JOINT_NAMES)
+
+    def command_joints(self, joint_positions) -> None:
+        """Position commands (8,) to every joint, each capped at the drive's stall torque, as
+        a hand controller sends them; with a non-backdrivable drive the flexion joints keep
+        their ratchets (no load opens them). They hold until the next command."""
+        for name, value in zip(JOINT_NAMES, np.asarray(joint_positions, dtype=float)):
+            index = self._joint_index[name]
+            if self.drive.non_backdrivable and 'spread' not in name:
+                angle = pybullet.getJointState(self.hand, index,
+                                               physicsClientId=self.client)[0]
+                self._hold_open(index, angle - 2e-3)
+            self._motor(index, value, self.effort(name), 10.0)
+
     def move_fingers(self, joint_positions, seconds: float) -> None:
         """Drive all joints from where they are to ``joint_positions`` (8,) along straight
         lines of position targets over ``seconds`` (capped at the drive's stall torques), as

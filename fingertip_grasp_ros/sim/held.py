@@ -38,6 +38,9 @@ from fingertip_grasp_ros.sim.grasp_scene import GraspScene
 PHASES = ('close', 'release', 'gravity', 'lift', 'shake x', 'shake y', 'shake z', 'end')
 #: Steps between checks of the object's drift and contacts.
 _CHECK_EVERY = 4
+#: Seconds a played trajectory's last point is held before the support goes (the fingers
+#: settle on the object, as in the drive's own 1 s closing).
+TRAJECTORY_SETTLE = 0.5
 
 
 @dataclass(frozen=True)
@@ -112,7 +115,8 @@ def held_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *,
               lift: float = 0.1, shake_g: float = 2.0, shake_hz: float = 4.0,
               drift_tolerance: float = 0.03, urdf_path: str | None = None,
               physics: ContactPhysics | None = None, drive: FingerDrive = BH8_282_DRIVE,
-              centre_of_mass=None, table=None, scene_type=GraspScene) -> HeldResult:
+              centre_of_mass=None, table=None, scene_type=GraspScene,
+              trajectory=None) -> HeldResult:
     """Close, lift and shake in pybullet (see the module docstring).
 
     Parameters
@@ -156,6 +160,12 @@ def held_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *,
         The physics engine's scene: :class:`GraspScene` (pybullet) or
         :class:`~fingertip_grasp_ros.sim.mujoco_scene.MujocoGraspScene` (then ``physics`` is a
         :class:`~fingertip_grasp_ros.sim.mujoco_hand.MujocoPhysics`).
+    trajectory : HandTrajectory, optional
+        Close by playing this hand trajectory as a controller plays it
+        (:func:`~fingertip_grasp_ros.sim.trajectory_playback.play_trajectory`: position
+        commands at the controller's rate, then its last point held for
+        :data:`TRAJECTORY_SETTLE` s) instead of the drive's own closing for 1 s; pybullet
+        only.
     """
     physics = physics or ContactPhysics(friction=friction)
     with scene_type(mesh, joint_positions, position, quat_xyzw,
@@ -163,10 +173,14 @@ def held_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *,
                     density=density, physics=physics, drive=drive, supported=True,
                     centre_of_mass=centre_of_mass, urdf_path=urdf_path, table=table) as scene:
         mass = scene.mass
-        scene.start_closing()
         down = None if table is None else -np.asarray(table[0], float) / np.linalg.norm(table[0])
         resting = None if table is None else (lambda t: GRAVITY * down)
-        scene.step(1.0, resting)  # close on the supported object
+        if trajectory is None:
+            scene.start_closing()
+            scene.step(1.0, resting)  # close on the supported object
+        else:
+            from fingertip_grasp_ros.sim.trajectory_playback import play_trajectory
+            play_trajectory(scene, trajectory, gravity=resting, hold=TRAJECTORY_SETTLE)
         touching = scene.fingertips_touching()
         records = []
         on_table = sorted(scene.links_on_table())

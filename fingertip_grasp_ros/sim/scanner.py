@@ -260,10 +260,13 @@ class VirtualDepthSensor:
         Other meshes the sensor sees (a table), in the object's frame.
     holes : SensorHoles, optional
         Pixels lost as a real sensor loses them; none by default.
+    look_at : array-like, shape (3,), optional
+        The point the camera looks at (object frame); the middle of the object's bounding box
+        by default (a scene of several objects looks at their middle).
     """
 
     def __init__(self, mesh: TriangleMesh, camera: DepthCamera = DepthCamera(),
-                 surroundings=(), holes: SensorHoles | None = None):
+                 surroundings=(), holes: SensorHoles | None = None, look_at=None):
         import open3d as o3d
         self.mesh = mesh
         self.camera = camera
@@ -275,7 +278,8 @@ class VirtualDepthSensor:
                 o3d.core.Tensor(part.vertices.astype(np.float32)),
                 o3d.core.Tensor(part.triangles.astype(np.uint32)))
             self._geometry[int(identifier)] = index
-        self._target = 0.5 * (mesh.vertices.min(axis=0) + mesh.vertices.max(axis=0))
+        self._target = (0.5 * (mesh.vertices.min(axis=0) + mesh.vertices.max(axis=0))
+                        if look_at is None else np.asarray(look_at, dtype=float))
         self._rays_optical = camera.ray_directions_optical()
 
     def view(self, direction=DEFAULT_VIEW_DIRECTION, noise_std: float = 0.0,

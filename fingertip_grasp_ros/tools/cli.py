@@ -173,12 +173,18 @@ def _command_scan(args) -> int:
 
 
 def _command_evaluate(args) -> int:
-    from fingertip_grasp_ros.tools import backends, evaluate
+    from fingertip_grasp_ros.tools import backends, clutter_evaluation, evaluate
     from fingertip_grasp_ros.tools.progress import ProgressBar
 
     objects = [name.strip() for name in args.objects.split(',') if name.strip()]
     radii = [name.strip() for name in args.radius.split(',') if name.strip()]
     methods = [name.strip() for name in args.methods.split(',') if name.strip()]
+    if args.clutter is not None:  # several objects on the table, each asked for by a point
+        args.table = True
+        levels, _ = noise_sweep.levels_from_args(args)
+        return clutter_evaluation.clutter_command(args, objects, radii, levels[0],
+                                                  _settings(args.set),
+                                                  backends.backend_from_args(args))
     levels, shares = noise_sweep.levels_from_args(args)
     common = dict(methods=methods, partial=args.partial, view=args.view,
                   backend=backends.backend_from_args(args), seed=args.seed,
@@ -186,7 +192,7 @@ def _command_evaluate(args) -> int:
                   time_budget=args.time_budget, table=args.table, fuse=args.fuse,
                   completion=args.completion, protocol=args.protocol,
                   physics=args.physics, settings=_settings(args.set),
-                  segmented=args.segmented, up=args.up)
+                  segmented=args.segmented, up=args.up, execute=args.execute)
     if len(levels) * len(shares) > 1:  # one evaluation per level, one table of them all
         return noise_sweep.print_sweep(objects, radii, args.runs, args.out, levels, shares,
                                        common)
@@ -210,6 +216,7 @@ def _command_demo(args) -> int:
     args.view, args.table, args.completion = None, False, 'mirror'
     args.segmented, args.viewpoint, args.up = False, 'file', None
     args.target, args.approach, args.palm_box = None, None, None
+    args.target_indices, args.target_roi = None, None
     args.image = os.path.join(args.out, 'bunny_grasp.png')
     args.trace = os.path.join(args.out, 'bunny_trace.png')
     args.json = os.path.join(args.out, 'bunny_grasp.json')
@@ -232,7 +239,8 @@ def _command_objects(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from fingertip_grasp_ros.tools import backends, dataset, dexgraspbench_export, engines
+    from fingertip_grasp_ros.tools import (
+        backends, clutter_evaluation, dataset, dexgraspbench_export, engines)
     parser = argparse.ArgumentParser(
         prog='fingertip-grasp',
         description='Hierarchical Fingertip Space precision grasps for the Barrett hand.')
@@ -307,6 +315,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                             help='another planner setting (a PlannerConfig field), repeatable')
     engines.add_judge_arguments(evaluation)
+    clutter_evaluation.add_clutter_arguments(evaluation)
     add_planner_arguments(evaluation)
     evaluation.set_defaults(handler=_command_evaluate)
 

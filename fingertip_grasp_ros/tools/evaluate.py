@@ -57,6 +57,7 @@ class Task:
     flying_pixels: float = 0.0  # share of the pixels beside a depth edge that fly (on a table)
     segmented: bool = False  # only the object's pixels of the table frame (no table)
     up: object = None  # a segmented view's up: None (estimated), 'truth' or (x, y, z)
+    execute: str = 'joints'  # the hold test closes by the drive, or plays the trajectory
 
     @property
     def key(self) -> tuple:
@@ -131,6 +132,7 @@ def run_task(task: Task) -> dict:
               'reason': result.reason, 'stable': False, 'held': False,
               'partial': task.partial, 'view': task.view, 'noise': task.noise,
               'table': task.table, 'fuse': task.fuse, 'completion': result.completion,
+              'execute': task.execute,
               'flying_pixels': task.flying_pixels,
               'depth': None if result.depth is None else result.depth.describe(),
               'scene': None if result.scene is None else result.scene.describe(),
@@ -161,7 +163,9 @@ def run_task(task: Task) -> dict:
                                         protocol=task.protocol))
         hold = held_test(mesh, grasp.joint_positions, position, quat,
                          preshape_positions=grasp.preshape_positions, friction=task.friction,
-                         table=truth.support) if task.physics != 'mujoco' else None
+                         table=truth.support, trajectory=grasp.trajectory
+                         if task.execute == 'trajectory' else None
+                         ) if task.physics != 'mujoco' else None
         if hold is not None:
             record.update(held=hold.held, held_reason=hold.reason, held_drift=hold.drift,
                           mass=hold.mass, held_phase=hold.phase)
@@ -223,7 +227,7 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
              view=None, noise=0.0, jobs=1, seed=0, friction=0.5, max_rounds=20,
              time_budget=10.0, table=False, fuse=1, completion='mirror', protocol=False,
              settings=(), backend=None, physics='pybullet', flying_pixels=0.0,
-             segmented=False, up=None,
+             segmented=False, up=None, execute='joints',
              progress=lambda done, total: None) -> list[dict]:
     """Run (or resume) the evaluation; returns the summary rows.
 
@@ -233,7 +237,9 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
     (:class:`~fingertip_grasp_ros.sim.scanner.FlyingPixels`, with ``table``); ``backend`` runs
     the runs (:mod:`.backends`; default ``jobs`` local processes).
     ``segmented`` keeps only the object's pixels of each table frame (camera frame), with
-    ``up`` None (estimated), 'truth' (the table's) or (x, y, z) in the camera frame."""
+    ``up`` None (estimated), 'truth' (the table's) or (x, y, z) in the camera frame.
+    ``execute`` is how the hold test closes the hand: 'joints' (the finger drive closes on
+    its own) or 'trajectory' (the grasp's hand trajectory played as a controller plays it)."""
     from fingertip_grasp_ros.core.space.fingertip_space import fingertip_radius
     from fingertip_grasp_ros.tools.backends import LocalBackend
     from fingertip_grasp_ros.sim.objects import object_mesh
@@ -246,6 +252,10 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
         raise ValueError(f'unknown methods {sorted(unknown)}; known: {", ".join(METHODS)}')
     if runs < 1:
         raise ValueError(f'--runs must be at least 1, got {runs}')
+    if execute not in ('joints', 'trajectory'):
+        raise ValueError(f'--execute is joints or trajectory, got {execute!r}')
+    if execute == 'trajectory' and physics != 'pybullet':
+        raise ValueError('--execute trajectory plays the hand trajectory in pybullet only')
     if 'mujoco' in engines_of(physics) and table:
         raise ValueError('--physics mujoco judges grasps without a table: drop --table')
     if view is not None and not partial:
@@ -269,14 +279,14 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
     _refuse_other_scans(records, path, {
         'partial': partial, 'view': None if view is None else list(view), 'noise': noise,
         'table': table, 'fuse': fuse, 'flying_pixels': flying_pixels,
-        'segmented': segmented})
+        'segmented': segmented, 'execute': execute})
     done = {(r['object'], r['radius'], r['method'], r['run']) for r in records}
     total = len(objects) * len(radii) * len(methods) * runs
 
     def tasks_for(method, budgets):
         return [Task(o, rn, r, method, k, seed, partial, view, noise, friction, max_rounds,
                      time_budget, budgets.get((o, rn), 0), table, fuse, completion, protocol,
-                     tuple(settings), physics, flying_pixels, segmented, up)
+                     tuple(settings), physics, flying_pixels, segmented, up, execute)
                 for o in objects for rn, r in radii.items() for k in range(runs)
                 if (o, rn, method, k) not in done]
 

@@ -26,6 +26,14 @@ def add_request_arguments(parser: argparse.ArgumentParser) -> None:
                         metavar='X,Y,Z',
                         help='grasp the object nearest this point (m, the cloud\'s frame); '
                              'a point 5 cm or more from every object names none')
+    parser.add_argument('--target-indices', default=None, metavar='FILE',
+                        help='grasp the object holding most of these row-major point indices '
+                             '(pixel row * width + column of an organised cloud): a .npy '
+                             'array or a text file of integers')
+    parser.add_argument('--target-roi', type=numbers(4, '--target-roi'), default=None,
+                        metavar='X,Y,W,H',
+                        help='grasp the object with most pixels in this image region '
+                             '(x_offset, y_offset, width, height; organised clouds only)')
     parser.add_argument('--approach', type=numbers(4, '--approach'), default=None,
                         metavar='X,Y,Z,DEG',
                         help='allowed approach cone: the direction the palm moves in towards '
@@ -35,11 +43,47 @@ def add_request_arguments(parser: argparse.ArgumentParser) -> None:
                         help='a box (m, the cloud\'s frame) the palm must stay in')
 
 
+def read_indices(path: str) -> tuple:
+    """Row-major point indices from a .npy file or a text file of integers (any whitespace
+    or commas between them); a file that holds anything else is refused."""
+    try:
+        if path.endswith('.npy'):
+            values = np.load(path, allow_pickle=False)
+        else:
+            with open(path) as text:
+                values = np.array([float(v) for v in text.read().replace(',', ' ').split()])
+    except (OSError, ValueError) as error:
+        raise ValueError(f'--target-indices: cannot read {path}: {error}') from None
+    values = np.asarray(values).ravel()
+    if values.size == 0 or not np.issubdtype(values.dtype, np.number) or not np.all(
+            np.isfinite(values)) or np.any(values != np.round(values)) or np.any(values < 0):
+        raise ValueError(f'--target-indices: {path} must hold non-negative whole numbers')
+    return tuple(int(v) for v in values)
+
+
 def request_target(args):
-    """The :class:`~fingertip_grasp_ros.core.perception.target.ObjectTarget` of the options,
-    or None."""
+    """The :class:`~fingertip_grasp_ros.core.perception.target.ObjectTarget` of the options
+    (at most one of ``--target``, ``--target-indices``, ``--target-roi``), or None."""
     from fingertip_grasp_ros.core.perception.target import ObjectTarget
-    return None if args.target is None else ObjectTarget(point=args.target)
+    given = {option: value for option, value in (
+        ('--target', args.target), ('--target-indices', args.target_indices),
+        ('--target-roi', args.target_roi)) if value is not None}
+    if len(given) > 1:
+        raise ValueError(f'a target is one of --target, --target-indices, --target-roi: got '
+                         f'{", ".join(given)}')
+    if not given:
+        return None
+    if '--target' in given:
+        return ObjectTarget(point=args.target)
+    if '--target-indices' in given:
+        return ObjectTarget(indices=read_indices(args.target_indices))
+    roi = args.target_roi
+    if any(v != round(v) for v in roi):
+        raise ValueError(f'--target-roi takes whole pixels, got {roi}')
+    try:
+        return ObjectTarget(roi=tuple(int(v) for v in roi))
+    except ValueError as error:
+        raise ValueError(f'--target-roi: {error}') from None
 
 
 def request_approach(args):
