@@ -19,9 +19,11 @@ each of the six directions +-x, +-y, +-z of the object frame, from a fresh start
 
 The direction passes when, at every check (each 0.2 s, DexGraspBench's early stop) and at the
 end, the object is within ``translation_tolerance`` (5 cm) and ``rotation_tolerance`` (15
-degrees) of its pose before the pre-grasp; the grasp passes when all six do (DexGraspBench
-stops at the first failure; here every direction and every check is run, to report each and
-to tell what the load did from what the approach and squeeze did).
+degrees) of its pose before the pre-grasp; the grasp passes when all six do. DexGraspBench
+stops at the first failure; here every direction is run, to report each, and every check
+of it, to tell what the load did from what the approach and squeeze did, unless
+``stop_at_failure`` ends a direction at its first failed check (the same verdict and failed
+directions in less time: what ``evaluate`` and ``dataset`` record).
 """
 from __future__ import annotations
 
@@ -111,7 +113,7 @@ def disturbance_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *
                      translation_tolerance: float = 0.05, rotation_tolerance: float = 15.0,
                      centre_of_mass=None, urdf_path: str | None = None,
                      directions=DIRECTIONS, names=DIRECTION_NAMES,
-                     scene_type=GraspScene) -> DisturbanceVerdict:
+                     scene_type=GraspScene, stop_at_failure: bool = False) -> DisturbanceVerdict:
     """Pre-grasp, grasp, squeeze, then a force along each axis (see the module docstring).
 
     Parameters
@@ -140,38 +142,50 @@ def disturbance_test(mesh: TriangleMesh, joint_positions, position, quat_xyzw, *
         Object frame; default :func:`~fingertip_grasp_ros.sim.contact_physics.mass_properties`'.
     scene_type : type
         The engine's scene, as in :func:`~fingertip_grasp_ros.sim.held.held_test`.
+    stop_at_failure : bool
+        End a direction at its first failed check, as DexGraspBench does: the verdict and
+        the failed directions are the same, but a failed direction's ``load_translation``
+        and ``load_rotation`` then cover its checks up to that one only.
     """
-    outcomes, mass, force = [], 0.0, 0.0
-    checks = 10  # DexGraspBench: 10 checks of 50 steps in 2 s
+    outcomes, checks = [], 10  # DexGraspBench: 10 checks of 50 steps in 2 s
+    options = dict(preshape_positions=preshape_positions, preshape_opening=preshape_opening,
+                   density=density, physics=physics, drive=drive, supported=False,
+                   centre_of_mass=centre_of_mass, urdf_path=urdf_path)
+    mass = 0.0
     for direction, name in zip(np.asarray(directions, dtype=float), names):
-        with scene_type(mesh, joint_positions, position, quat_xyzw,
-                        preshape_positions=preshape_positions,
-                        preshape_opening=preshape_opening, density=density, physics=physics,
-                        drive=drive, supported=False, centre_of_mass=centre_of_mass,
-                        urdf_path=urdf_path) as scene:
+        with scene_type(mesh, joint_positions, position, quat_xyzw, **options) as scene:
             mass = scene.mass
-            force = force_per_kg * mass
             initial = scene.object_pose()
-
-            def moved():
-                here, quat = scene.object_pose()
-                return (float(np.linalg.norm(here - initial[0])), turned_degrees(initial[1], quat))
-
             scene.move_fingers(joint_positions, 0.4)
             scene.start_closing()
             scene.step(0.4)
-            squeeze = moved()
-            squeezed = scene.object_pose()
-            scene.set_external_force(force * direction)
-            passed, result, load = True, squeeze, (0.0, 0.0)
-            for _ in range(checks):
-                scene.step(seconds / checks)
-                here, quat = scene.object_pose()
-                load = (max(load[0], float(np.linalg.norm(here - squeezed[0]))),
-                        max(load[1], turned_degrees(squeezed[1], quat)))
-                if passed:
-                    result = moved()
-                    passed = (result[0] < translation_tolerance
-                              and result[1] < rotation_tolerance)
-            outcomes.append(DirectionOutcome(name, passed, *result, *squeeze, *load))
-    return DisturbanceVerdict(all(o.passed for o in outcomes), tuple(outcomes), mass, force)
+            outcomes.append(_load_direction(scene, initial, force_per_kg * mass * direction,
+                                            name, seconds, checks, stop_at_failure,
+                                            translation_tolerance, rotation_tolerance))
+    return DisturbanceVerdict(all(o.passed for o in outcomes), tuple(outcomes), mass,
+                              force_per_kg * mass)
+
+
+def _load_direction(scene, initial, force, name: str, seconds: float, checks: int,
+                    stop_at_failure: bool, translation_tolerance: float,
+                    rotation_tolerance: float) -> DirectionOutcome:
+    """Step 4 of the protocol in one direction, from the squeeze ``scene`` is at."""
+    def moved():
+        here, quat = scene.object_pose()
+        return (float(np.linalg.norm(here - initial[0])), turned_degrees(initial[1], quat))
+
+    squeeze = moved()
+    squeezed = scene.object_pose()
+    scene.set_external_force(force)
+    passed, result, load = True, squeeze, (0.0, 0.0)
+    for _ in range(checks):
+        scene.step(seconds / checks)
+        here, quat = scene.object_pose()
+        load = (max(load[0], float(np.linalg.norm(here - squeezed[0]))),
+                max(load[1], turned_degrees(squeezed[1], quat)))
+        if passed:
+            result = moved()
+            passed = result[0] < translation_tolerance and result[1] < rotation_tolerance
+        if not passed and stop_at_failure:
+            break
+    return DirectionOutcome(name, passed, *result, *squeeze, *load)

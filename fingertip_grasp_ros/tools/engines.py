@@ -67,7 +67,7 @@ def judge_physics(engine: str, mesh, joint_positions, preshape_positions, positi
         columns.update({f'held_{engine}': bool(hold.held), f'held_phase_{engine}': hold.phase,
                         f'mass_{engine}': float(hold.mass)})
     if protocol:
-        verdict = disturbance_test(mesh, *pose, **options)
+        verdict = disturbance_test(mesh, *pose, stop_at_failure=True, **options)
         columns.update({f'protocol_held_{engine}': bool(verdict.held),
                         f'protocol_failed_{engine}': ','.join(verdict.failed)})
     return columns

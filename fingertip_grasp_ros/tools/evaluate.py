@@ -172,7 +172,8 @@ def run_task(task: Task) -> dict:
         if task.protocol and hold is not None:  # the field's protocol (DexGraspBench), beside ours
             verdict = disturbance_test(mesh, grasp.joint_positions, position, quat,
                                        preshape_positions=grasp.preshape_positions,
-                                       physics=ContactPhysics(friction=task.friction))
+                                       physics=ContactPhysics(friction=task.friction),
+                                       stop_at_failure=True)
             record.update(protocol_held=verdict.held, protocol_failed=verdict.failed)
         if task.method == 'hfts':
             rng = np.random.default_rng([task.seed, task.run, 2])

@@ -114,6 +114,24 @@ def test_the_disturbance_protocol_holds_a_good_grasp_and_not_a_heavy_box(milk_bo
     assert heavy.failed == ['-z']
 
 
+def test_stopping_a_direction_at_its_first_failure_keeps_the_verdict(milk_box, grasp):
+    """``stop_at_failure`` (what evaluate and dataset run) ends a failed direction early: the
+    same verdict, failed directions and first failed check as the full run."""
+    options = dict(preshape_positions=grasp.preshape_positions, density=100_000.0,
+                   directions=[[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]], names=['-z', '+z'])
+    full = disturbance_test(milk_box, grasp.joint_positions, grasp.position, grasp.quat_xyzw,
+                            **options)
+    stopped = disturbance_test(milk_box, grasp.joint_positions, grasp.position,
+                               grasp.quat_xyzw, stop_at_failure=True, **options)
+    assert '-z' in full.failed
+    assert (stopped.held, stopped.failed, stopped.mass) == (full.held, full.failed, full.mass)
+    for whole, early in zip(full.outcomes, stopped.outcomes):
+        assert (early.passed, early.translation, early.rotation, early.squeeze_translation,
+                early.squeeze_rotation) == (whole.passed, whole.translation, whole.rotation,
+                                            whole.squeeze_translation, whole.squeeze_rotation)
+        assert early.load_translation <= whole.load_translation
+
+
 def test_contact_physics_refuses_bad_settings():
     with pytest.raises(ValueError, match='time_step'):
         ContactPhysics(time_step=0.0)
