@@ -8,7 +8,10 @@ The scenes are scene_bench's (sim/tabletop.py: 58 degree field of view, 0.6 m aw
 down, 1 mm noise, holes), rendered at each resolution, packed as the organised PointCloud2 a
 camera driver publishes and decoded. Times are this process's CPU seconds
 (``time.process_time``), not wall clock, so that a loaded machine changes them little; a stage
-is the CPU time from its start (the plan's progress callback) to the next one's. Prints the
+is the CPU time from its start (the plan's progress callback) to the next one's. With
+``parallel_stages`` on, the collision surface is made in the second core's worker process:
+the CPU seconds of that process meanwhile are added to the total (``surface_worker``), and the
+wall time of each frame is printed beside it. Prints the
 grasp of each frame (same seed, same frame: a change of code that should not change the plan
 must leave these lines alone) and a Markdown table of medians.
 """
@@ -55,12 +58,16 @@ def frame_to_grasp(planner, view, seed):
                                         organized_shape=view.points.shape[:2]),
                              'camera_depth_optical')
     clock = StageClock()
-    start = time.process_time()
+    start, wall = time.process_time(), time.perf_counter()
     clock('decode')
     cloud = to_point_cloud(message)
     result = planner.plan(cloud, rng=np.random.default_rng(seed), progress=clock)
-    total = time.process_time() - start
-    return total, clock.finish(), result
+    times = clock.finish()
+    if 'surface_worker' in result.times:  # made in the second core's worker
+        job = planner.prepare(cloud)[0].surface_job  # the planner's cache: no work
+        times['surface_worker'] = job.cpu_seconds
+    total = time.process_time() - start + times.get('surface_worker', 0.0)
+    return total, times, result, time.perf_counter() - wall
 
 
 def grasp_line(result) -> str:
@@ -91,11 +98,12 @@ def main():
                 scene = TabletopScene(mesh, camera=camera)
                 for k in range(args.frames):
                     view = scene.view(rng=np.random.default_rng(k)).view
-                    total, times, result = frame_to_grasp(planner, view, k)
+                    total, times, result, wall = frame_to_grasp(planner, view, k)
                     totals[(width, height)].append(total)
                     for stage, seconds in times.items():
                         stages[(width, height)].setdefault(stage, []).append(seconds)
                     print(f'{name} {width}x{height} frame {k}: {total:.3f} s CPU, '
+                          f'{wall:.3f} s wall, '
                           f'{len(view.points.reshape(-1, 3))} pixels; {grasp_line(result)}',
                           flush=True)
     names = sorted({s for r in resolutions for s in stages[r]},

@@ -13,6 +13,7 @@ never an exception.
 """
 from __future__ import annotations
 
+import os
 import threading
 import time
 from dataclasses import replace
@@ -36,6 +37,7 @@ from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.core.planner_preparation import (
     PreparationSettings, PreparedCloud, cloud_digest, prepare_cloud, preparation_key, timed)
 from fingertip_grasp_ros.core.planner_results import PREPARATION_STAGES, Grasp, PlanResult
+from fingertip_grasp_ros.core.second_core import warm
 from fingertip_grasp_ros.core.space.search import GraspObjective, SearchConfig, multilevel_search
 from fingertip_grasp_ros.core.stopping import PlanningStopped, StopCheck
 
@@ -85,6 +87,8 @@ class GraspPlanner:
         if self._manifold is None:
             self._manifold = load_or_build_manifold(self.config.reachability_config(),
                                                     self.urdf_path, progress=progress)
+        if self.config.parallel_stages == 'on':
+            warm('fingertip_grasp_ros.core.geometry.surface', 'open3d')  # once a process
         return self._manifold
 
     @property
@@ -121,7 +125,9 @@ class GraspPlanner:
         ValueError
             When the object is too large for the hand, or no surface can be made of it.
         """
-        return self._prepare(cloud, cloud_digest(cloud), progress, target)
+        prepared, fresh = self._prepare(cloud, cloud_digest(cloud), progress, target)
+        prepared.surface  # noqa: B018  (made on the second core: its error is raised here)
+        return prepared, fresh
 
     def _prepare(self, cloud: PointCloud, digest: str, progress, target=None
                  ) -> tuple[PreparedCloud, bool]:
@@ -129,6 +135,8 @@ class GraspPlanner:
         key = preparation_key(digest, settings)
         if self._prepared is not None and self._prepared.key == key:
             return self._prepared, False
+        if self._prepared is not None and self._prepared.surface_job is not None:
+            self._prepared.surface_job.cancel()  # not needed if not started
         announce = None if progress is None else (lambda stage: progress(stage, 0, float('nan')))
         self._prepared = prepare_cloud(cloud, settings, key, announce)
         return self._prepared, True
@@ -194,9 +202,7 @@ class GraspPlanner:
         try:
             prepared, fresh = self._prepare(cloud, digest, progress, target)
         except ValueError as error:
-            result.reason = f'cannot use the cloud: {error}'
-            result.times['total'] = time.perf_counter() - started
-            return result
+            return _cannot_use(result, error, started)
         result.times.update({k: (v if fresh else 0.0) for k, v in prepared.times.items()})
         result.scene = scene = prepared.scene
         # what the clean-up found, not the cleaned frame: answers are kept (a node keeps its
@@ -219,7 +225,6 @@ class GraspPlanner:
             result.times['total'] = time.perf_counter() - started
             return result
 
-        self._load_collision_object(prepared, result.times, progress)
         stop = StopCheck(deadline, cancel)
         objective = GraspObjective(hierarchy, self.manifold, config.stage(SearchConfig),
                                    prepared.obstacle_points, scene.plane, config.table_margin,
@@ -229,12 +234,23 @@ class GraspPlanner:
         alternatives = [SurfaceNormals(h.cloud.points, h.cloud.normals)
                         for h in completion.hypotheses[1:]]
         mass = config.object_mass or hull_mass(prepared.cloud.points)
-        realizer = Realizer(self.hand, self.manifold, prepared.surface_normals,
+
+        def realizer():  # at the first realisation: the surface may still be in the making
+            self._load_collision_object(prepared, result.times, progress)
+            return Realizer(self.hand, self.manifold, prepared.surface_normals,
                             hierarchy.space.centroid, config.friction, objective.torque_scale,
                             config.cone_edges, config.stage(RealizationConfig), alternatives,
                             stop, mass, approach)
-        found = self._run_rounds(result, prepared, objective, realizer, rng, stop, budget_end,
-                                 mass, progress)
+        try:
+            found = self._run_rounds(result, prepared, objective, realizer, rng, stop,
+                                     budget_end, mass, progress)
+            if not found:
+                prepared.surface  # noqa: B018  (a surface that cannot be made says so)
+        except ValueError as error:  # the collision surface, made on the second core
+            return _cannot_use(PlanResult(False, '', frame_id=cloud.frame_id), error, started)
+        job = prepared.surface_job
+        if fresh and job is not None and job.done() and job.pid != os.getpid():
+            result.times['surface_worker'] = job.seconds
         result.evaluations = objective.evaluations
         # grasps on more observed contacts first (they do not rely on the completion), then
         # the better balanced under the hand's own torques, then Psi
@@ -259,30 +275,40 @@ class GraspPlanner:
 
     def _load_collision_object(self, prepared: PreparedCloud, times: dict, progress) -> None:
         """Give pybullet the prepared collision surface (and the support plane), unless it
-        holds it already; ``times['collision_object']`` is 0 then."""
+        holds it already; ``times['collision_object']`` is 0 then, and otherwise includes
+        the wait for the second core's surface.
+
+        Raises
+        ------
+        ValueError
+            When no surface could be made of the object.
+        """
         if progress is not None:
             progress('collision_object', 0, float('nan'))
         times['collision_object'] = 0.0
-        if self._loaded_surface is prepared.surface:
+        if self._loaded_surface is not None and self._loaded_surface is prepared.surface_job:
             return
         with timed(times, 'collision_object'):
             # pybullet does not free a removed concave mesh's memory: a fresh client per new
             # surface keeps a long-running node's memory flat.
+            surface = prepared.surface
             self.close()
-            self.hand.load_object(prepared.surface)
+            self.hand.load_object(surface)
             plane = prepared.scene.plane
             if plane is not None:
                 self.hand.load_support_plane(plane.normal, plane.offset,
                                              self.config.table_margin)
-            self._loaded_surface = prepared.surface
+            self._loaded_surface = prepared.surface_job
 
     def _run_rounds(self, result: PlanResult, prepared: PreparedCloud,
-                    objective: GraspObjective, realizer: Realizer, rng: np.random.Generator,
+                    objective: GraspObjective, make_realizer, rng: np.random.Generator,
                     stop: StopCheck, budget_end: float, mass: float, progress) -> dict:
         """Run rounds until ``grasp_count`` distinct grasps, ``max_rounds``, the time budget
         or a stop; each failed round's reason, the rounds and the stage times go to
-        ``result``. Returns ``{sorted cells: (Grasp, trace)}``."""
+        ``result``; ``make_realizer()`` gives the Realizer at the first realisation. Returns
+        ``{sorted cells: (Grasp, trace)}``."""
         config = self.config
+        realizer = None
         observed = prepared.cloud.observed_mask
         result.times['search'] = result.times['realization'] = 0.0
         found, tried = {}, set()
@@ -302,6 +328,7 @@ class GraspPlanner:
                     outcome = self.search(objective, rng, exclude=tried)
                 if outcome.cells not in tried and outcome.evaluation.below_support == 0 \
                         and outcome.evaluation.outside_approach == 0:
+                    realizer = realizer or make_realizer()
                     with timed(result.times, 'realization', starting):
                         targets, normals = objective.contacts(0, outcome.cells)
                         realised = realizer.realize(targets, normals, outcome.evaluation.sample)
@@ -368,6 +395,13 @@ def _execution_ready(grasp: Grasp, execution: ExecutionConfig, up) -> Grasp:
         grasp.preshape_positions, grasp.joint_positions, execution.trajectory_squeeze),
         palm_path=palm_path(grasp.position, grasp.quat_xyzw, up, PREGRASP_DISTANCE,
                             execution.lift_distance))
+
+
+def _cannot_use(result: PlanResult, error: ValueError, started: float) -> PlanResult:
+    """``result`` as the answer to a cloud the planner cannot use, and why."""
+    result.reason = f'cannot use the cloud: {error}'
+    result.times['total'] = time.perf_counter() - started
+    return result
 
 
 def seeded_generator(seed: int, digest: str) -> np.random.Generator:

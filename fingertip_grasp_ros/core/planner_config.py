@@ -21,7 +21,8 @@ from fingertip_grasp_ros.core.space.fingertip_space import (
     BARRETT_FINGERTIP_RADII, FingertipSpaceConfig)
 from fingertip_grasp_ros.core.space.hierarchy import HierarchyConfig
 from fingertip_grasp_ros.core.space.search import SearchConfig
-from fingertip_grasp_ros.core.tunables import flat_config, public_fields, tunable, validate_tunables
+from fingertip_grasp_ros.core.tunables import (
+    choice, flat_config, public_fields, tunable, validate_tunables)
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,11 @@ class PreparationConfig:
         (:func:`~fingertip_grasp_ros.core.geometry.surface.reconstruct_surface`): fewer
         triangles make pybullet's closest-point queries, and so realisation, cheaper; 0 keeps
         every pivoted triangle.
+    parallel_stages : str
+        'on': the collision surface is built on the machine's second core (a worker process,
+        :mod:`~fingertip_grasp_ros.core.second_core`) while the fingertip space, the
+        hierarchy and the first search run; 'off': every stage in the planning thread. The
+        plans are the same either way.
     """
 
     fingertip_radius: float = tunable(
@@ -65,6 +71,11 @@ class PreparationConfig:
         1e-11, 0, 1e-8, unit='m^4',
         doc='largest quadric error (area-weighted squared distance) an edge collapse of the '
             'collision surface may add (0: no simplification)')
+    parallel_stages: str = choice(
+        'on', ('on', 'off'),
+        doc='collision surface built in a worker process on the second core beside the '
+            'fingertip space and the first search (off: all in the planning thread; the '
+            'same grasps)')
 
     def __post_init__(self):
         validate_tunables(self)

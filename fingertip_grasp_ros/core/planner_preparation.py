@@ -1,6 +1,12 @@
 """The once-per-cloud work of a plan: scene, normals, completion, fingertip space, hierarchy and
 collision surface (:func:`prepare_cloud`), and the key the planner caches it under.
 
+The collision surface needs only the completed object, and only realisation needs it: with
+``parallel_stages`` on it is built on the second core (:mod:`~fingertip_grasp_ros.core.
+second_core`) from the moment the completion is known, while this thread goes on with the
+fingertip space, the hierarchy and the first search; :attr:`PreparedCloud.surface` waits for
+it where it is first read.
+
 The work reads nothing but the cloud and its :class:`PreparationSettings` (the stage configs
 it needs), and the key is made of exactly these (:func:`preparation_key`): a change of any
 setting the work depends on makes a new key, with no list of fields to keep.
@@ -19,7 +25,8 @@ from fingertip_grasp_ros.core.geometry.cloud import (
     MAX_OBJECT_EXTENT, PointCloud, estimate_normals, voxel_downsample)
 from fingertip_grasp_ros.core.geometry.depth_image import (
     CleanedDepth, DepthCleanupConfig, clean_depth)
-from fingertip_grasp_ros.core.geometry.pixel_grid import grid_stride, thin_on_grid
+from fingertip_grasp_ros.core.geometry.pixel_grid import (
+    frame_stride, grid_stride, thin_frame, thin_on_grid)
 from fingertip_grasp_ros.core.geometry.surface import reconstruct_surface
 from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
 from fingertip_grasp_ros.core.perception.completion import Completion, CompletionConfig
@@ -28,6 +35,7 @@ from fingertip_grasp_ros.core.perception.scene import Scene, SceneConfig
 from fingertip_grasp_ros.core.perception.support import prepare_supported_scene
 from fingertip_grasp_ros.core.perception.target import ObjectTarget
 from fingertip_grasp_ros.core.planner_config import PreparationConfig
+from fingertip_grasp_ros.core.second_core import Pending
 from fingertip_grasp_ros.core.space.fingertip_space import (
     FingertipSpaceConfig, build_fingertip_space)
 from fingertip_grasp_ros.core.space.hierarchy import HierarchyConfig, build_hierarchy
@@ -52,8 +60,9 @@ class PreparedCloud:
         scene has no target).
     hierarchy : FingertipHierarchy or None
         None when the cloud has no fingertip units.
-    surface : TriangleMesh or None
-        The collision surface of the target and its obstacles (None below 3 units).
+    surface_job : Pending or None
+        The collision surface of the target and its obstacles, made or being made (None
+        below 3 units); :attr:`surface` is its value.
     obstacle_points : ndarray, shape (P, 3)
         The same, thinned to ``obstacle_voxel``, for the palm clearance.
     surface_normals : SurfaceNormals or None
@@ -68,12 +77,24 @@ class PreparedCloud:
     scene: Scene
     cloud: PointCloud | None
     hierarchy: object
-    surface: object
+    surface_job: Pending | None
     obstacle_points: np.ndarray
     surface_normals: SurfaceNormals | None
     times: dict
     completion: Completion | None = None
     depth: CleanedDepth | None = None
+
+    @property
+    def surface(self):
+        """The collision surface (TriangleMesh or None), waiting for the second core if it
+        is still at it.
+
+        Raises
+        ------
+        ValueError
+            When no surface could be made of the object.
+        """
+        return None if self.surface_job is None else self.surface_job.result()
 
 
 class PreparationSettings(NamedTuple):
@@ -142,11 +163,19 @@ def prepare_cloud(cloud: PointCloud, settings: PreparationSettings, key: str,
     """
     config = settings.preparation
     times = {}
+    target = settings.target
     with timed(times, 'depth', announce):
+        # A camera finer than the checks need is taken on a coarser pixel grid before
+        # anything reads its frame, which then costs what a 640 x 480 one does (stride 1
+        # there: the frame as it came).
+        step = frame_stride(cloud)
+        if step > 1:
+            target = None if target is None else target.on_grid(step, cloud.image_shape[1])
+            cloud = thin_frame(cloud, step)
         depth = clean_depth(cloud, settings.depth)
         cloud = depth.cloud
     with timed(times, 'scene', announce):
-        scene = prepare_supported_scene(cloud, settings.scene, settings.target)
+        scene = prepare_supported_scene(cloud, settings.scene, target)
     if scene.target is None:
         return PreparedCloud(key, scene, None, None, None, np.zeros((0, 3)), None, times,
                              depth=depth)
@@ -166,6 +195,12 @@ def prepare_cloud(cloud: PointCloud, settings: PreparationSettings, key: str,
     with timed(times, 'completion', announce):
         completion = complete_view(cloud, working, scene, settings.completion, stride)
         working = completion.cloud
+    with timed(times, 'surface'):
+        # The hand avoids the objects next to the target too: one collision surface of both.
+        collision = _with_obstacles(working, scene, config.fingertip_radius)
+        surface_args = (reconstruct_surface, collision, config.surface_spacing,
+                        config.surface_decimation)
+        beside = Pending.beside(*surface_args) if config.parallel_stages == 'on' else None
     with timed(times, 'fingertip_space', announce):
         space = build_fingertip_space(working, config.fingertip_radius,
                                       settings.fingertip_space)
@@ -177,11 +212,12 @@ def prepare_cloud(cloud: PointCloud, settings: PreparationSettings, key: str,
                             normals=space.normals[high], observed=space.observed[high])
     with timed(times, 'hierarchy', announce):
         hierarchy = build_hierarchy(space, settings.hierarchy) if len(space) else None
-    with timed(times, 'surface', announce):
-        # The hand avoids the objects next to the target too: one collision surface of both.
-        collision = _with_obstacles(working, scene, config.fingertip_radius)
-        surface = (reconstruct_surface(collision, config.surface_spacing,
-                                       config.surface_decimation) if len(space) >= 3 else None)
+    with timed(times, 'surface', announce):  # beside: this thread's part only
+        surface = None
+        if len(space) >= 3:
+            surface = beside if beside is not None else Pending.now(*surface_args)
+        elif beside is not None:
+            beside.cancel()
     obstacles = voxel_downsample(collision, config.obstacle_voxel).points
     return PreparedCloud(key, scene, working, hierarchy, surface, obstacles,
                          SurfaceNormals(working.points, working.normals), times, completion,

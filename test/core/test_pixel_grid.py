@@ -5,8 +5,10 @@ import numpy as np
 import pytest
 
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud, estimate_normals, voxel_downsample
+from fingertip_grasp_ros.core.geometry.depth_image import clean_depth
 from fingertip_grasp_ros.core.geometry.pixel_grid import (
-    GRID_SPACING, around_window, grid_stride, pixel_spacing, thin_on_grid)
+    GRID_SPACING, around_window, frame_stride, grid_stride, pixel_spacing, thin_frame,
+    thin_on_grid)
 from fingertip_grasp_ros.core.perception.one_view import view_evidence
 from fingertip_grasp_ros.core.perception.scene import SceneConfig
 from fingertip_grasp_ros.core.perception.support import prepare_supported_scene
@@ -49,6 +51,25 @@ def test_a_1280_by_720_view_is_thinned_to_about_the_640_by_480_spacing(views):
     # What the planner works on: the object at its working voxel, about as many points.
     counts = [len(voxel_downsample(target, WORKING_VOXEL)) for target in (coarse, thinned)]
     assert counts[1] == pytest.approx(counts[0], rel=0.25)
+
+
+def test_a_1280_by_720_frame_is_taken_as_a_640_by_360_one_and_cleaned_as_such(views):
+    assert frame_stride(views[(640, 480)][0]) == 1
+    assert thin_frame(views[(640, 480)][0], 1) is views[(640, 480)][0]
+    cloud = views[(1280, 720)][0]
+    step = frame_stride(cloud)
+    assert step == 2
+    thinned = thin_frame(cloud, step)
+    assert thinned.image_shape == (360, 640)
+    assert len(thinned) == pytest.approx(len(cloud) / 4, rel=0.05)
+    # each point kept is the frame's point of its pixel, twice as far along both axes
+    index = {tuple(p): k for k, p in enumerate(cloud.pixels)}
+    rows = [index[tuple(p)] for p in thinned.pixels[::500] * 2]
+    np.testing.assert_array_equal(cloud.points[rows], thinned.points[::500])
+    # a camera's frame still: its clean-up measures the same noise (1 mm) and runs
+    full, coarse = clean_depth(cloud), clean_depth(thinned)
+    assert coarse.noise == pytest.approx(full.noise, rel=0.3)
+    assert coarse.smoothing_px > 0
 
 
 def test_the_visibility_map_of_the_window_around_the_object_is_the_whole_frames(views):

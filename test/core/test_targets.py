@@ -7,12 +7,14 @@ from scipy.spatial import cKDTree
 
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 from fingertip_grasp_ros.core.geometry.mesh import make_box
+from fingertip_grasp_ros.core.geometry.pixel_grid import frame_stride, thin_frame
 from fingertip_grasp_ros.core.perception.scene import prepare_scene
 from fingertip_grasp_ros.core.planner import GraspPlanner
 from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.core.perception.target import ObjectTarget
 from fingertip_grasp_ros.sim.objects import load_object
-from fingertip_grasp_ros.sim.tabletop import TabletopScene
+from fingertip_grasp_ros.sim.scanner import DepthCamera
+from fingertip_grasp_ros.sim.tabletop import DEFAULT_DISTANCE, TabletopScene
 
 
 def standing(mesh):
@@ -54,6 +56,26 @@ def test_the_second_object_by_its_row_major_indices_and_by_an_image_box(two_boxe
     roi = (int(left), int(top), int(right - left + 1), int(bottom - top + 1))
     by_region = prepare_scene(cloud, target=ObjectTarget(roi=roi))
     assert list(taken_hits(by_region, cloud, hits)) == [2]
+
+
+def test_indices_and_a_region_of_a_fine_frame_name_their_object_once_it_is_thinned():
+    small, large = make_box((0.05, 0.05, 0.1)), make_box((0.08, 0.08, 0.22))
+    view = TabletopScene(small, pose=standing(small), neighbours=[(large, (0.15, 0.12))],
+                         camera=DepthCamera(width=1280, height=720, distance=DEFAULT_DISTANCE)
+                         ).view(rng=np.random.default_rng(2))
+    cloud = view.optical_cloud()
+    hits = view.view.hits[tuple(cloud.pixels.T)]
+    step, width = frame_stride(cloud), cloud.image_shape[1]
+    assert step == 2
+    thinned = thin_frame(cloud, step)
+    thinned_hits = view.view.hits[tuple((thinned.pixels * step).T)]
+    pixels = cloud.pixels[hits == 2]  # the frame as it came: what a request names
+    indices = tuple(int(i) for i in pixels[:, 0] * width + pixels[:, 1])
+    (top, left), (bottom, right) = pixels.min(axis=0), pixels.max(axis=0)
+    roi = (int(left), int(top), int(right - left + 1), int(bottom - top + 1))
+    for target in (ObjectTarget(indices=indices[::7]), ObjectTarget(roi=roi)):
+        scene = prepare_scene(thinned, target=target.on_grid(step, width))
+        assert list(taken_hits(scene, thinned, thinned_hits)) == [2]
 
 
 def test_a_point_beside_every_object_names_none_and_says_how_far_the_nearest_is(two_boxes):

@@ -17,7 +17,7 @@ object's distance (:class:`TargetChoice`). Without a target the rule of
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -44,12 +44,22 @@ class ObjectTarget:
         (x_offset, y_offset, width, height), pixels of an organised cloud's image.
     max_distance : float
         A point farther than this (m) from every object names none. Range (0, 1] m.
+    grid : (int, int) or None
+        (stride, width) when the cloud it is applied to is an organised frame of ``width``
+        columns taken on every ``stride``-th row and column (:meth:`on_grid`): indices and
+        region still name the pixels of the frame as it came.
     """
 
     point: tuple | None = None
     indices: tuple | None = None
     roi: tuple | None = None
     max_distance: float = DEFAULT_TARGET_DISTANCE
+    grid: tuple | None = None
+
+    def on_grid(self, stride: int, width: int) -> ObjectTarget:
+        """This target, for the frame of ``width`` columns thinned at ``stride``
+        (:func:`~fingertip_grasp_ros.core.geometry.pixel_grid.thin_frame`)."""
+        return replace(self, grid=(int(stride), int(width)))
 
     def __post_init__(self):
         given = [name for name in ('point', 'indices', 'roi') if getattr(self, name) is not None]
@@ -76,6 +86,8 @@ class ObjectTarget:
             object.__setattr__(self, 'roi', tuple(int(v) for v in roi))
         if not 0 < self.max_distance <= 1:
             raise ValueError(f'max_distance must be in (0, 1] m, got {self.max_distance}')
+        if self.grid is not None and (len(self.grid) != 2 or min(self.grid) < 1):
+            raise ValueError(f'a target grid is (stride, width), both >= 1, got {self.grid!r}')
 
     def describe(self) -> str:
         """What the target names, in a few words."""
@@ -170,12 +182,18 @@ def _hit_mask(cloud: PointCloud, target: ObjectTarget) -> np.ndarray:
         if cloud.pixels is None:
             raise ValueError('an image region needs an organised cloud (with pixels)')
         x, y, width, height = target.roi
-        rows, columns = cloud.pixels.T
+        rows, columns = _frame_pixels(cloud, target).T
         return (columns >= x) & (columns < x + width) & (rows >= y) & (rows < y + height)
     indices = np.asarray(target.indices)
     if cloud.pixels is not None:  # row-major pixel indices of the organised image
-        row_major = cloud.pixels[:, 0] * cloud.image_shape[1] + cloud.pixels[:, 1]
-        return np.isin(row_major, indices)
+        width = cloud.image_shape[1] if target.grid is None else target.grid[1]
+        rows, columns = _frame_pixels(cloud, target).T
+        return np.isin(rows * width + columns, indices)
     hit = np.zeros(len(cloud), dtype=bool)
     hit[indices[indices < len(cloud)]] = True
     return hit
+
+
+def _frame_pixels(cloud: PointCloud, target: ObjectTarget) -> np.ndarray:
+    """(row, column) of each point of ``cloud`` in the frame as it came (N, 2)."""
+    return cloud.pixels if target.grid is None else cloud.pixels * target.grid[0]

@@ -1,0 +1,54 @@
+"""Parallel stages give the same grasp as serial ones: the collision surface made on the second
+core (a worker process) while the planning thread goes on is the one the thread would make,
+so a plan of one frame with one seed does not change with ``parallel_stages``."""
+import os
+
+import numpy as np
+import pytest
+
+from fingertip_grasp_ros.core.planner import GraspPlanner
+from fingertip_grasp_ros.core.planner_config import PlannerConfig
+from fingertip_grasp_ros.core.second_core import Pending
+from fingertip_grasp_ros.sim.objects import load_object
+from fingertip_grasp_ros.sim.tabletop import TabletopScene
+
+
+@pytest.fixture(scope='module')
+def frames():
+    """Two 640 x 480 tabletop frames (the camera's organised view, noise, holes)."""
+    return [TabletopScene(load_object(name)).view(rng=np.random.default_rng(seed))
+            .view.optical_cloud() for name, seed in (('mug', 0), ('milk_box', 1))]
+
+
+def plans(frames, parallel: str):
+    with GraspPlanner(PlannerConfig(parallel_stages=parallel, max_rounds=6)) as planner:
+        results = [planner.plan(frame, seed=seed) for frame in frames for seed in (0, 1)]
+        made_in = [planner.prepare(frame)[0].surface_job.pid for frame in frames[-1:]]
+    return results, made_in
+
+
+def test_parallel_stages_give_the_same_grasp_as_serial_ones(frames):
+    serial, serial_pid = plans(frames, 'off')
+    parallel, parallel_pid = plans(frames, 'on')
+    assert serial_pid == [os.getpid()]
+    assert parallel_pid[0] != os.getpid()  # the surface was made in the worker process
+    assert any(result.success for result in serial)
+    for one, other in zip(serial, parallel):
+        assert (one.success, one.reason, one.rounds) == (other.success, other.reason,
+                                                        other.rounds)
+        assert len(one.grasps) == len(other.grasps)
+        for a, b in zip(one.grasps, other.grasps):
+            np.testing.assert_array_equal(a.position, b.position)
+            np.testing.assert_array_equal(a.quat_xyzw, b.quat_xyzw)
+            np.testing.assert_array_equal(a.joint_positions, b.joint_positions)
+            np.testing.assert_array_equal(a.contacts, b.contacts)
+            assert a.quality == b.quality
+
+
+def test_a_stage_that_fails_on_the_second_core_raises_its_own_error_where_it_is_read():
+    pending = Pending.beside(int, 'not a number')
+    with pytest.raises(ValueError, match='invalid literal'):
+        pending.result()
+    with pytest.raises(ValueError, match='invalid literal'):  # and again: nothing lost
+        pending.result()
+    assert Pending.now(int, '7').result() == 7
