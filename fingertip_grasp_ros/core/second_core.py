@@ -6,7 +6,8 @@ the planning thread instead of running beside it; a process does not. The proces
 on first use (or by :func:`warm`, before a plan's clock starts) from a fresh interpreter
 (``spawn``: safe beside a ROS node's threads) and kept for the life of the calling process,
 shared by every planner in it. It ignores Ctrl-C (its parent handles that) and ends with its
-parent.
+parent. A process that may have no children (a daemonic pool worker, such as those of
+``evaluate --jobs N``, which keep every core busy already) runs its stages itself.
 
 A stage sent there must be an importable function with picklable arguments and result. The
 worker runs the same wheels on the same CPU, so it gives the same bits as a call in the
@@ -46,6 +47,11 @@ def _worker_started() -> None:
         pass
 
 
+def _may_start() -> bool:
+    """Whether this process may start the worker (a daemonic process may have no child)."""
+    return not multiprocessing.current_process().daemon
+
+
 def _pool_now() -> ProcessPoolExecutor:
     global _pool
     with _lock:
@@ -81,6 +87,8 @@ def warm(*modules: str) -> None:
     """Start the worker now, have it import ``modules`` (dotted names: what its stages will
     need), and wait until it has (about a second, once a process; nothing when this worker
     has done so already)."""
+    if not _may_start():
+        return
     pool = _pool_now()
     if (pool, modules) in _warmed:
         return
@@ -121,7 +129,9 @@ class Pending:
     @classmethod
     def beside(cls, function, *args) -> Pending:
         """``function(*args)`` sent to the worker; its exceptions are raised by
-        :meth:`result`."""
+        :meth:`result`; run here in a process that may not start the worker."""
+        if not _may_start():
+            return cls.now(function, *args)
         pool = _pool_now()
         try:
             return cls(function, args, pool.submit(_timed_call, function, args), pool)

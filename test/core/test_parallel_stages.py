@@ -52,3 +52,14 @@ def test_a_stage_that_fails_on_the_second_core_raises_its_own_error_where_it_is_
     with pytest.raises(ValueError, match='invalid literal'):  # and again: nothing lost
         pending.result()
     assert Pending.now(int, '7').result() == 7
+
+
+def _stage_in_a_daemonic_process(_):
+    pending = Pending.beside(os.getpid)
+    return pending.result() == os.getpid() == pending.pid
+
+
+def test_a_daemonic_pool_worker_runs_its_stages_itself():
+    import multiprocessing
+    with multiprocessing.get_context('spawn').Pool(1) as pool:  # as evaluate --jobs N
+        assert pool.map(_stage_in_a_daemonic_process, [0]) == [True]
