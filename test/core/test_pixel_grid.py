@@ -9,6 +9,7 @@ from fingertip_grasp_ros.core.geometry.depth_image import clean_depth
 from fingertip_grasp_ros.core.geometry.pixel_grid import (
     GRID_SPACING, around_window, frame_stride, grid_stride, pixel_spacing, thin_frame,
     thin_on_grid)
+from fingertip_grasp_ros.core.perception.completion import VisibilityMap
 from fingertip_grasp_ros.core.perception.one_view import view_evidence
 from fingertip_grasp_ros.core.perception.scene import SceneConfig
 from fingertip_grasp_ros.core.perception.support import prepare_supported_scene
@@ -93,3 +94,18 @@ def test_a_cloud_without_pixels_is_left_as_it_is_and_a_bad_stride_is_refused():
         thin_on_grid(cloud, 0)
     with pytest.raises(ValueError, match='spacing'):
         grid_stride(cloud, 0.0)
+
+
+def test_a_visibility_map_with_points_added_is_the_map_of_them_all(views):
+    cloud, scene = views[(640, 480)]
+    around = scene.target.points
+    rng = np.random.default_rng(3)
+    extra = around + rng.normal(0.0, 0.03, around.shape)
+    whole = VisibilityMap(np.vstack([cloud.points, extra]), cloud.viewpoint, cloud.view_axis,
+                          around=around)
+    added = VisibilityMap(cloud.points, cloud.viewpoint, cloud.view_axis,
+                          around=around).with_points(extra)
+    probes = around + rng.normal(0.0, 0.02, around.shape)
+    np.testing.assert_array_equal(whole.contradicts(probes, 0.005),
+                                  added.contradicts(probes, 0.005))
+    assert np.any(whole.contradicts(probes, 0.005))

@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.spatial import cKDTree
 
+from fingertip_grasp_ros.core.geometry.columns import column_max, column_min
 from fingertip_grasp_ros.core.geometry.finite_points import finite_points
 
 _log = logging.getLogger(__name__)
@@ -88,7 +89,7 @@ class PointCloud:
 
     def __post_init__(self):
         points = _as_points(self.points, 'points')
-        extent = float(np.max(points.max(axis=0) - points.min(axis=0)))
+        extent = float(np.max(column_max(points) - column_min(points)))
         if not MIN_OBJECT_EXTENT <= extent <= MAX_SCENE_EXTENT:
             raise ValueError(
                 f'cloud extent {extent:.4g} m is outside [{MIN_OBJECT_EXTENT}, '
@@ -159,7 +160,7 @@ class PointCloud:
     @property
     def extent(self) -> np.ndarray:
         """Axis-aligned bounding-box side lengths in metres, shape (3,)."""
-        return self.points.max(axis=0) - self.points.min(axis=0)
+        return column_max(self.points) - column_min(self.points)
 
     def with_normals(self, normals) -> PointCloud:
         return replace(self, normals=normals)
@@ -277,8 +278,8 @@ def estimate_normals(cloud: PointCloud, radius: float, max_neighbours: int = 30)
 def _voxel_keys(points: np.ndarray, voxel: float) -> np.ndarray:
     """One int64 per point naming its voxel, in the lexicographic order of the voxel indices
     (sorting 1-D keys is several times faster than np.unique over rows)."""
-    index = np.floor((points - points.min(axis=0)) / voxel).astype(np.int64)
-    span = index.max(axis=0) + 1
+    index = np.floor((points - column_min(points)) / voxel).astype(np.int64)
+    span = column_max(index) + 1
     if float(span[0]) * float(span[1]) * float(span[2]) >= 2.0 ** 62:
         # too many voxels for one int64 (kilometres at millimetres): rank the rows instead
         return np.unique(index, axis=0, return_inverse=True)[1].reshape(-1)

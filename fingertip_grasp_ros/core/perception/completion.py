@@ -39,6 +39,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, cKDTree
 
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud, voxel_downsample
+from fingertip_grasp_ros.core.geometry.columns import column_max, column_min
 from fingertip_grasp_ros.core.geometry.rigid import tangent_basis
 from fingertip_grasp_ros.core.perception.scene import SupportPlane
 from fingertip_grasp_ros.core.tunables import choice, tunable, validate_tunables
@@ -115,18 +116,39 @@ class VisibilityMap:
         axis = axis / np.linalg.norm(axis)
         right, down = tangent_basis(axis)
         self._frame = np.stack([right, down, axis])
-        local = rays @ self._frame.T
-        ahead = local[:, 2] > 1e-6
-        local = local[ahead]
-        image = local[:, :2] / local[:, 2:3]
+        self._window = None
         if around is not None and len(around):
             target = (np.asarray(around, float) - self.viewpoint) @ self._frame.T
             target = target[target[:, 2] > 1e-6]
             target = target[:, :2] / target[:, 2:3]
             low, high = target.min(axis=0), target.max(axis=0)
-            low, high = low - (high - low), high + (high - low)
-            near = np.all((image >= low) & (image <= high), axis=1)
-            local, image = local[near], image[near]
+            self._window = (low - (high - low), high + (high - low))
+        self._bin_points(self._seen(rays))
+
+    def _seen(self, rays: np.ndarray) -> np.ndarray:
+        """The rays (n, 3) from the viewpoint in the camera's basis (m, 3): those ahead of
+        it and, with ``around``, inside its window."""
+        local = rays @ self._frame.T
+        local = local[local[:, 2] > 1e-6]
+        if self._window is not None:
+            image = local[:, :2] / local[:, 2:3]
+            local = local[np.all((image >= self._window[0]) & (image <= self._window[1]),
+                                 axis=1)]
+        return local
+
+    def with_points(self, points: np.ndarray) -> VisibilityMap:
+        """This map as if the camera had also seen ``points`` (k, 3): the map of both made
+        anew (its bins are the union's), without projecting this map's points again."""
+        other = object.__new__(VisibilityMap)
+        other.viewpoint, other._frame, other._window = self.viewpoint, self._frame, self._window
+        other._bin_points(np.vstack([self._local, other._seen(
+            np.asarray(points, dtype=float) - self.viewpoint)]))
+        return other
+
+    def _bin_points(self, local: np.ndarray) -> None:
+        """The depth image of ``local`` (m, 3), the camera's basis."""
+        self._local = local
+        image = local[:, :2] / local[:, 2:3]
         ranges = np.linalg.norm(local, axis=1)
         # Bins of about two pixels: twice the points' angular spacing, estimated on a random
         # sample (whose spacing is the full set's times the root of the thinning).
@@ -135,9 +157,9 @@ class VisibilityMap:
         spacing = (float(np.median(cKDTree(sample).query(sample, k=2)[0][:, 1]))
                    * np.sqrt(count / len(image))) if count > 1 else 1e-3
         self._bin = max(2.0 * spacing, 1e-4)
-        self._low = image.min(axis=0)
+        self._low = column_min(image)
         cells = np.floor((image - self._low) / self._bin).astype(np.int64)
-        self._shape = tuple(cells.max(axis=0) + 1)
+        self._shape = tuple(column_max(cells) + 1)
         self._depth = np.full(self._shape, np.inf)
         flat = cells[:, 0] * self._shape[1] + cells[:, 1]
         order = np.lexsort((ranges, flat))  # by cell, nearest first: each cell's first

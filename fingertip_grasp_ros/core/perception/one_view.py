@@ -41,8 +41,7 @@ def view_evidence(cloud: PointCloud, scene: Scene, around: np.ndarray,
         return seen
     table = support_points(scene.plane, around, _SUPPORT_SPACING)
     table = table[seen.contradicts(table, tolerance)]  # in front of, or beside, the object
-    return VisibilityMap(np.vstack([cloud.points, table]), cloud.viewpoint, cloud.view_axis,
-                         around=around)
+    return seen.with_points(table)
 
 
 def skipped_because(cloud: PointCloud, working: PointCloud, scene: Scene,
