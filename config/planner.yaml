@@ -161,6 +161,18 @@
     pregrasp_distance: 0.1
     # how many of the newest clouds are merged into the one planned on; 1: no fusion; an integer in [1, 16]
     fuse_clouds: 1
+    # frame of approach_direction, from /tf at the cloud's stamp (empty: the cloud's own); a frame id (no leading '/'), or '' for none
+    approach_frame: ''
+    # default approach cone: the direction the palm moves in towards the object, in approach_frame, for requests (and automatic plans) that give none; NaN: any approach; three finite numbers (x, y, z), or NaN for none
+    approach_direction: [.nan, .nan, .nan]
+    # half angle of the default approach cone about approach_direction; a number in (0, 180] degrees
+    approach_half_angle: 90.0
+    # frame of the default palm box, from /tf at the cloud's stamp (empty: the cloud's own); a frame id (no leading '/'), or '' for none
+    palm_box_frame: ''
+    # lower corner of the default box (axis-aligned in palm_box_frame) the palm's origin must stay in, for requests that give none; NaN: no box; three finite numbers (x, y, z), or NaN for none, m
+    palm_box_min: [.nan, .nan, .nan]
+    # upper corner of the default palm box; NaN: no box; three finite numbers (x, y, z), or NaN for none, m
+    palm_box_max: [.nan, .nan, .nan]
     # an automatic plan first re-validates the current grasp on the new cloud (same object in the same place, contacts on its surface, force closure, no points inside the hand) and plans anew only when that fails
     track_grasps: true
     # publish each plan's grasps as moveit_msgs/msg/Grasp on grasp/moveit (offered only where moveit_msgs is importable)

@@ -4,11 +4,14 @@
 """
 from __future__ import annotations
 
+import time
+
 from fingertip_grasp_ros.core.geometry.transform_buffer import (
     ConnectivityError, TransformError, UnknownFrameError)
 from fingertip_grasp_ros.ros.grasp_frames import transformed_grasp
+from fingertip_grasp_ros.ros.scene_report import SceneReport, scene_report, taken_reason
 from fingertip_grasp_ros.ros.plan_jobs import (
-    CANCELLED, NO_TRANSFORM, OK, SHUTTING_DOWN, Answer, Reply, Waiter)
+    CANCELLED, NO_TRANSFORM, OK, SHUTTING_DOWN, Answer, Reply, Waiter, result_reason)
 from fingertip_grasp_ros.ros.stamps import stamp_ns, stamp_text
 
 #: Most grasps one plan looks for (PlannerConfig.grasp_count's bound).
@@ -49,14 +52,30 @@ def unconnected_frames(targets, frame: str, lookup, wait: float) -> dict:
     return problems
 
 
+def answered_scene(answer: Answer, frame: str, lookup, wait: float) -> SceneReport | None:
+    """The scene of ``answer``'s plan in ``frame`` (in the cloud's when TF cannot bring it
+    there), or None when the plan prepared no scene."""
+    result = answer.result
+    if result is None or result.scene is None or not answer.frame:
+        return None
+    transform = None
+    if frame and frame != answer.frame:
+        try:
+            transform = lookup(frame, answer.frame, stamp_ns(answer.header.stamp), wait)
+        except TransformError:
+            frame = answer.frame
+    return scene_report(result.scene, answer.taken_reason, frame or answer.frame, transform)
+
+
 def cut_answer(answer: Answer, waiter: Waiter, settings: dict, default_count: int, lookup,
                wait: float) -> Reply:
     """``answer`` cut to what ``waiter`` asked: at most max_grasps grasps, in its frame (its
-    ``target_frame``, else the ``target_frame`` setting, else the cloud's)."""
-    if answer.reason != OK:
-        return Reply(False, answer.reason, answer.message, answer.header)
-    wanted = grasps_wanted(waiter, default_count)
+    ``target_frame``, else the ``target_frame`` setting, else the cloud's), with the scene."""
     frame = waiter.target_frame or settings['target_frame'] or answer.frame
+    if answer.reason != OK:
+        return Reply(False, answer.reason, answer.message, answer.header,
+                     scene=answered_scene(answer, frame, lookup, wait))
+    wanted = grasps_wanted(waiter, default_count)
     stamp = answer.header.stamp
     try:
         grasps = in_frame(answer.result.grasps[:wanted], answer.frame, frame, stamp, lookup,
@@ -71,7 +90,7 @@ def cut_answer(answer: Answer, waiter: Waiter, settings: dict, default_count: in
         text += (f' (the plan of this cloud looked for {answer.sought} and found {found})'
                  if answer.sought < wanted else f' (found {found} within the plan\'s budget)')
     return Reply(True, OK, f'{text}; {answer.message}', answer.header, grasps, frame,
-                 settings['pregrasp_distance'])
+                 settings['pregrasp_distance'], answered_scene(answer, frame, lookup, wait))
 
 
 def plan_summary(result, note: str, times: dict) -> str:
@@ -109,3 +128,18 @@ def plan_message(reason: int, result, note: str, times: dict, preempted: bool = 
     if reason == CANCELLED:
         return f'{"preempted by a request" if preempted else "cancelled"} ({summary})'
     return f'{result.reason} ({summary})'
+
+
+def plan_answer(job, result, frame: str, note: str, times: dict, config,
+                shutting_down: bool) -> Answer:
+    """What the plan of ``job`` came to: ``result`` (a PlanResult in ``frame``) with its reason,
+    message, times (``times`` gets the planner's and the node's) and why its object was
+    taken."""
+    times.update(result.times)
+    times['plan'] = result.times.get('total', 0.0)
+    times['node'] = time.monotonic() - job.created
+    reason = result_reason(result, shutting_down)
+    message = plan_message(reason, result, note, times, job.preempted)
+    why = '' if result.scene is None else taken_reason(
+        result.scene, job.options.describe_target(), config.target)
+    return Answer(reason, message, job.header, result, frame, config.grasp_count, times, why)

@@ -157,8 +157,9 @@ def pregrasp_position(grasp: Grasp, distance: float) -> np.ndarray:
 
 def grasp_message(grasp: Grasp, header: Header, pregrasp_distance: float):
     """A ``fingertip_grasp_interfaces/msg/Grasp`` of ``grasp`` (already in ``header``'s
-    frame): poses, joints, quality, contacts, and ``unbalanced_wrench`` (NaN unless the
-    planner computed it)."""
+    frame): poses, joints, quality, contacts, ``unbalanced_wrench`` (NaN unless the planner
+    computed it), the hand's trajectory and the palm's path (pre-grasp ``pregrasp_distance``
+    back, grasp, lift)."""
     from fingertip_grasp_interfaces.msg import Grasp as GraspMessage
     message = GraspMessage()
     message.pose = pose_stamped(grasp, header)
@@ -173,6 +174,12 @@ def grasp_message(grasp: Grasp, header: Header, pregrasp_distance: float):
                                for n in grasp.contact_normals]
     message.contact_observed = [bool(v) for v in grasp.contact_observed]
     message.unbalanced_wrench = unbalanced_wrench(grasp)
+    if grasp.trajectory is not None:  # zero stamp: a controller starts it when received
+        message.trajectory = joint_trajectory_message(grasp.trajectory)
+    message.palm_path = PoseArray(header=header, poses=[message.pregrasp_pose.pose,
+                                                        message.pose.pose])
+    if grasp.palm_path is not None:
+        message.palm_path.poses.append(_pose(grasp.palm_path.positions[-1], grasp.quat_xyzw))
     return message
 
 

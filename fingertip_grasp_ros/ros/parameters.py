@@ -20,6 +20,7 @@ from rclpy.parameter import Parameter
 
 from fingertip_grasp_ros.core.planner_config import READ_ONLY, PlannerConfig
 from fingertip_grasp_ros.core.tunables import Range
+from fingertip_grasp_ros.ros.options_in_cloud import approach_settings_problem
 
 
 @dataclass(frozen=True)
@@ -99,6 +100,23 @@ NODE_PARAMETERS = (
     NodeParameter('fuse_clouds', 1, Range(1, 16, integer=True),
                   'how many of the newest clouds are merged into the one planned on; 1: no '
                   'fusion'),
+    NodeParameter('approach_frame', '', FrameName(),
+                  'frame of approach_direction, from /tf at the cloud\'s stamp (empty: the '
+                  'cloud\'s own)'),
+    NodeParameter('approach_direction', NO_POINT, OptionalPoint(),
+                  'default approach cone: the direction the palm moves in towards the object, '
+                  'in approach_frame, for requests (and automatic plans) that give none; NaN: '
+                  'any approach'),
+    NodeParameter('approach_half_angle', 90.0, Range(0, 180, low_open=True, unit='degrees'),
+                  'half angle of the default approach cone about approach_direction'),
+    NodeParameter('palm_box_frame', '', FrameName(),
+                  'frame of the default palm box, from /tf at the cloud\'s stamp (empty: the '
+                  'cloud\'s own)'),
+    NodeParameter('palm_box_min', NO_POINT, OptionalPoint('m'),
+                  'lower corner of the default box (axis-aligned in palm_box_frame) the palm\'s '
+                  'origin must stay in, for requests that give none; NaN: no box'),
+    NodeParameter('palm_box_max', NO_POINT, OptionalPoint('m'),
+                  'upper corner of the default palm box; NaN: no box'),
     NodeParameter('track_grasps', True, None,
                   'an automatic plan first re-validates the current grasp on the new cloud '
                   '(same object in the same place, contacts on its surface, force closure, no '
@@ -302,6 +320,9 @@ class ParameterBinding:
             value = coerce_parameter(parameter.default, node.get_parameter(parameter.name)).value
             validate_node_parameter(parameter.name, value)
             self.settings[parameter.name] = setting_value(parameter.default, value)
+        problem = approach_settings_problem(self.settings)
+        if problem:
+            raise ValueError(problem)
         self._on_change = on_change
         node.add_pre_set_parameters_callback(self._coerce)
         node.add_on_set_parameters_callback(self._validate)
@@ -318,6 +339,11 @@ class ParameterBinding:
             validated_config(self.config, changes)
             for name, value in changes.items():
                 validate_node_parameter(name, value)
+            problem = approach_settings_problem({**self.settings, **{
+                name: setting_value(self._defaults[name], value)
+                for name, value in changes.items() if name in self.settings}})
+            if problem:  # several parameters together: a palm box's two corners
+                raise ValueError(problem)
         except (ValueError, TypeError) as error:
             return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)

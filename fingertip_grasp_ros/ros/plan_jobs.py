@@ -26,11 +26,13 @@ from fingertip_grasp_interfaces.srv import PlanGrasp
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.core.planner_results import PlanResult
+from fingertip_grasp_ros.ros.plan_options import NO_OPTIONS, PlanOptions
 from fingertip_grasp_ros.ros.stamps import stamp_ns, stamp_text  # noqa: F401 - re-exported
 
 #: The reason codes of PlanGrasp (service and action alike), by name.
 REASON_NAMES = ('OK', 'NO_CLOUD', 'CLOUD_REFUSED', 'STALE_CLOUD', 'NO_OBJECT', 'NO_GRASP',
-                'TIMEOUT', 'CANCELLED', 'SHUTTING_DOWN', 'PLANNER_ERROR', 'NO_TRANSFORM')
+                'TIMEOUT', 'CANCELLED', 'SHUTTING_DOWN', 'PLANNER_ERROR', 'NO_TRANSFORM',
+                'BAD_REQUEST')
 REASONS = {name: getattr(PlanGrasp.Response, name) for name in REASON_NAMES}
 OK = REASONS['OK']
 NO_CLOUD = REASONS['NO_CLOUD']
@@ -43,6 +45,7 @@ CANCELLED = REASONS['CANCELLED']
 SHUTTING_DOWN = REASONS['SHUTTING_DOWN']
 PLANNER_ERROR = REASONS['PLANNER_ERROR']
 NO_TRANSFORM = REASONS['NO_TRANSFORM']
+BAD_REQUEST = REASONS['BAD_REQUEST']
 #: Answers that say nothing about the cloud itself: a later request plans it again.
 NOT_KEPT = frozenset({CANCELLED, SHUTTING_DOWN, PLANNER_ERROR})
 #: Finished jobs kept for later requests of the same cloud.
@@ -112,6 +115,7 @@ class Reply:
     grasps: list = field(default_factory=list)  # core Grasps, in ``frame``
     frame: str = ''                 # the frame the grasps are answered in
     pregrasp_distance: float = 0.0  # metres the pregrasp pose stands back (the parameter)
+    scene: object = None            # a SceneReport in ``frame`` (or the cloud's), or None
 
 
 @dataclass
@@ -125,6 +129,7 @@ class Answer:
     frame: str = ''                 # the frame the result's grasps are in
     sought: int = 0                 # grasps the plan looked for
     times: dict = field(default_factory=dict)
+    taken_reason: str = ''          # why the scene's object was taken (or none was)
 
 
 class Publication(NamedTuple):
@@ -136,15 +141,18 @@ class Publication(NamedTuple):
     unit_positions: object          # ndarray (N, 3): fingertip unit centres
     unit_cells: object              # ndarray (N,): their cells at the coarsest level
     friction: float
+    scene: object = None            # a SceneReport in ``frame``, or None
 
 
 class Waiter:
     """One request waiting for its answer: the rclpy Future it awaits, and what it asked."""
 
-    def __init__(self, future, max_grasps: int = 0, target_frame: str = '', feedback=None):
+    def __init__(self, future, max_grasps: int = 0, target_frame: str = '', feedback=None,
+                 options: PlanOptions = NO_OPTIONS):
         self.future = future
         self.max_grasps = int(max_grasps)
         self.target_frame = str(target_frame)
+        self.options = options      # the target, approach and up it asked for
         self.feedback = feedback    # feedback(stage, rounds, best_quality), or None
         self.job: PlanJob | None = None
         self.cancelled = False      # withdrawn before it reached a job: answered CANCELLED
@@ -174,6 +182,7 @@ class PlanJob:
     created: float = field(default_factory=time.monotonic)
     progress: tuple = ('', 0, math.nan)
     preempted: bool = False         # an automatic plan cancelled for a request
+    options: PlanOptions = NO_OPTIONS  # the request's target, approach and up (in its key)
 
     @property
     def header(self):
@@ -203,12 +212,13 @@ class JobBoard:
                 return job
         return self.finished.get(key)
 
-    def request(self, key: tuple, views: list, grasp_count: int) -> PlanJob:
+    def request(self, key: tuple, views: list, grasp_count: int,
+                options: PlanOptions = NO_OPTIONS) -> PlanJob:
         """The job a request of ``key`` waits for: the existing one, or a new queued one. An
         automatic job that gets a waiter moves to the queue, where no newer cloud replaces it."""
         job = self.find(key)
         if job is None:
-            job = PlanJob(key, views, grasp_count)
+            job = PlanJob(key, views, grasp_count, options=options)
             self.queue.append(job)
         elif job is self.automatic:
             self.automatic = None

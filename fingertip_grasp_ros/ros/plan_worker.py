@@ -19,29 +19,34 @@ from collections import deque
 from dataclasses import replace
 from typing import Callable
 
-
 from fingertip_grasp_ros.core.geometry.transform_buffer import RigidTransform, TransformError
 from fingertip_grasp_ros.core.planner import GraspPlanner
 from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.core.stopping import PlanningStopped
-from fingertip_grasp_ros.core.planner_results import PlanResult
 from fingertip_grasp_ros.core.planner_tracking import GraspTracker
 from fingertip_grasp_ros.ros.answers import (
-    cut_answer, grasps_wanted, in_frame, plan_message, unconnected_frames)
+    cut_answer, grasps_wanted, plan_answer, unconnected_frames)
 from fingertip_grasp_ros.ros.cloud_intake import convert_cloud, stamp_problem
 from fingertip_grasp_ros.ros.cloud_views import cloud_to_plan
 from fingertip_grasp_ros.ros.grasp_frames import check_finite_grasp
+from fingertip_grasp_ros.ros.options_in_cloud import options_in_cloud
+from fingertip_grasp_ros.ros.plan_options import NO_OPTIONS
 from fingertip_grasp_ros.ros.plan_jobs import (
-    CANCELLED, CLOUD_REFUSED, NO_CLOUD, NO_TRANSFORM, OK, PLANNER_ERROR, SHUTTING_DOWN, Answer,
-    CloudItem, JobBoard, Publication, Refusal, Reply, Waiter, cloud_key, planner_key,
-    reason_name, result_reason)
+    CANCELLED, CLOUD_REFUSED, NO_CLOUD, NO_GRASP, NO_OBJECT, NO_TRANSFORM, OK, PLANNER_ERROR,
+    SHUTTING_DOWN, Answer, CloudItem, JobBoard, Refusal, Reply, Waiter, cloud_key, planner_key,
+    reason_name)
+from fingertip_grasp_ros.ros.publication import publication_of
 from fingertip_grasp_ros.ros.stamps import stamp_ns, stamp_text
 
 #: The planner's stages before its rounds, at whose start a cancelled plan stops.
 PREPARATION_STAGES = frozenset({'depth', 'scene', 'normals', 'completion', 'fingertip_space',
                                 'hierarchy', 'surface'})
 #: Settings a plan's result depends on besides the planner's configuration.
-PLAN_SETTINGS = ('sensor_frame', 'viewpoint', 'target_frame', 'fuse_clouds', 'up_frame')
+PLAN_SETTINGS = ('sensor_frame', 'viewpoint', 'target_frame', 'fuse_clouds', 'up_frame',
+                 'approach_frame', 'approach_direction', 'approach_half_angle',
+                 'palm_box_frame', 'palm_box_min', 'palm_box_max')
+#: Answers whose scene is published (a stopped plan publishes nothing).
+SCENE_PUBLISHED = frozenset({OK, NO_OBJECT, NO_GRASP})
 COUNTERS = ('received', 'rejected', 'dropped', 'preempted', 'planned', 'published', 'failed')
 
 
@@ -112,10 +117,11 @@ class PlanWorker:
         with self._lock:
             self._counts[name] += 1
 
-    def _plan_key(self, views) -> tuple:
-        """A plan's identity: its clouds and every setting its result depends on."""
+    def _plan_key(self, views, options=NO_OPTIONS) -> tuple:
+        """A plan's identity: its clouds, what the request asked and every setting its
+        result depends on."""
         return (tuple(item.key for item in views), repr(planner_key(self._config)),
-                tuple(self._settings[name] for name in PLAN_SETTINGS))
+                tuple(self._settings[name] for name in PLAN_SETTINGS), options)
 
     # -- clouds ------------------------------------------------------------------------------
     def stamp_problem(self, header) -> tuple[int, str]:  # (OK, '') for a usable stamp
@@ -227,7 +233,8 @@ class PlanWorker:
             if views is not None:
                 running = self._board.running
                 already = running is not None and running.preempted
-                job = self._board.request(self._plan_key(views), views, wanted)
+                job = self._board.request(self._plan_key(views, waiter.options), views, wanted,
+                                          waiter.options)
                 if running is not None and running.preempted and not already:
                     self._counts['preempted'] += 1
                 waiter.job = job
@@ -351,15 +358,21 @@ class PlanWorker:
                 if not job.waiters and not job.auto:
                     return Answer(CANCELLED, 'nobody waits for this plan any more', header)
             start = time.perf_counter()
-            cloud, _, note = cloud_to_plan(job.views, settings, lambda target, source, stamp: (
-                self._lookup(target, source, stamp, settings['transform_timeout'])))
+
+            def lookup(target, source, stamp):
+                return self._lookup(target, source, stamp, settings['transform_timeout'])
+            cloud, _, note = cloud_to_plan(job.views, settings, lookup)
+            cloud, target, approach, asked = options_in_cloud(
+                job.options, settings, cloud, stamp_ns(header.stamp), lookup)
+            note = '; '.join(text for text in (note, asked) if text)
             times['views'] = time.perf_counter() - start
             # one seed on one cloud gives one grasp; a negative seed: fresh entropy per plan
             seed = settings['seed'] if settings['seed'] >= 0 else None
-            plan = (tracker.update if job.auto and settings['track_grasps']
-                    else tracker.planner.plan)
-            result = plan(cloud, seed=seed, cancel=job.cancel, deadline=deadline,
-                          progress=self._progress(job))
+            tracked = job.auto and settings['track_grasps'] and approach is None
+            more = {} if tracked else {'target': target, 'approach': approach}
+            result = (tracker.update if tracked else tracker.planner.plan)(
+                cloud, seed=seed, cancel=job.cancel, deadline=deadline,
+                progress=self._progress(job), **more)
         except Refusal as refusal:
             return Answer(refusal.code, refusal.message, header, times=times)
         except PlanningStopped:  # in a preparation stage
@@ -374,16 +387,8 @@ class PlanWorker:
                 check_finite_grasp(grasp)
         except ValueError as error:  # nothing non-finite is ever answered or published
             return self._planner_error(job, error, times)
-        return self._answer(job, result, cloud.frame_id, note, times, config)
-
-    def _answer(self, job, result: PlanResult, frame: str, note: str, times: dict,
-                config: PlannerConfig) -> Answer:
-        times.update(result.times)
-        times['plan'] = result.times.get('total', 0.0)
-        times['node'] = time.monotonic() - job.created
-        reason = result_reason(result, self.stopping.is_set())
-        message = plan_message(reason, result, note, times, job.preempted)
-        return Answer(reason, message, job.header, result, frame, config.grasp_count, times)
+        return plan_answer(job, result, cloud.frame_id, note, times, config,
+                           self.stopping.is_set())
 
     def _planner_error(self, job, error: Exception, times=None) -> Answer:
         if self.stopping.is_set():
@@ -395,8 +400,8 @@ class PlanWorker:
         return Answer(PLANNER_ERROR, message, job.header, times=times or {})
 
     def _finish(self, job, answer: Answer, config: PlannerConfig, settings: dict) -> None:
-        """Publish a successful plan, then answer everyone waiting for it."""
-        if answer.reason == OK:
+        """Publish a plan's grasps (or its scene alone), then answer everyone waiting for it."""
+        if answer.reason in SCENE_PUBLISHED and answer.result is not None:
             try:
                 self._publish_answer(answer, config, settings)
             except TransformError as error:
@@ -405,7 +410,7 @@ class PlanWorker:
                                      f"target_frame '{settings['target_frame']}': {error}")
             except Exception as error:  # noqa: BLE001 - a context shut down meanwhile
                 self._log('warning', f'grasp not published: {error}')
-        elif answer.reason not in (SHUTTING_DOWN, CANCELLED):
+        if answer.reason not in (OK, SHUTTING_DOWN, CANCELLED):
             self._log('warning', f'no grasp for cloud {stamp_text(answer.header.stamp)}: '
                                  f'{reason_name(answer.reason)}: {answer.message}')
         with self._lock:
@@ -416,18 +421,13 @@ class PlanWorker:
             self.complete(waiter, self._reply(answer, waiter, wait))
 
     def _publish_answer(self, answer: Answer, config: PlannerConfig, settings: dict) -> None:
-        result = answer.result
         frame = settings['target_frame'] or answer.frame
         transform = self._lookup(frame, answer.frame, stamp_ns(answer.header.stamp),
                                  settings['transform_timeout'])
-        units = result.unit_positions
-        if len(units):
-            units = transform.apply(units)
-        grasps = in_frame(result.grasps, answer.frame, frame, answer.header.stamp,
-                          lambda *_: transform, 0.0)
-        self._publish(Publication(answer.header, frame, grasps, units, result.unit_cells,
-                                  config.friction))
-        self._count('published')
+        publication = publication_of(answer, frame, transform, config.friction)
+        self._publish(publication)
+        if publication.grasps:
+            self._count('published')
 
     # -- life cycle --------------------------------------------------------------------------
     def begin_shutdown(self) -> None:

@@ -37,6 +37,7 @@ from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 from fingertip_grasp_interfaces.action import PlanGrasp as PlanGraspAction
+from fingertip_grasp_interfaces.msg import SceneObjects
 from fingertip_grasp_interfaces.srv import PlanGrasp
 
 from fingertip_grasp_ros.core.hand.reachability import load_or_build_manifold, manifold_cache_path
@@ -47,8 +48,11 @@ from fingertip_grasp_ros.ros.moveit_topic import MoveItGraspTopic
 from fingertip_grasp_ros.ros.delivery_order import (
     SETTLES_CANCELS, CloudIntake, SettlingActionServer)
 from fingertip_grasp_ros.ros.parameters import ParameterBinding
-from fingertip_grasp_ros.ros.plan_jobs import CANCELLED, Publication, Reply, Waiter, reason_name
+from fingertip_grasp_ros.ros.plan_jobs import (
+    BAD_REQUEST, CANCELLED, Publication, Reply, Waiter, reason_name)
+from fingertip_grasp_ros.ros.plan_options import options_of_request
 from fingertip_grasp_ros.ros.plan_worker import PlanWorker
+from fingertip_grasp_ros.ros.scene_messages import scene_markers, scene_objects_message
 from fingertip_grasp_ros.ros.stamps import stamp_text
 from fingertip_grasp_ros.ros.tf_listener import TransformListener
 
@@ -89,6 +93,9 @@ class PlannerNode(Node):
         self._candidates_pub = self.create_publisher(PoseArray, 'grasp/candidates', RESULT_QOS)
         self._markers_pub = self.create_publisher(MarkerArray, 'grasp/markers', RESULT_QOS)
         self._moveit = MoveItGraspTopic(self, log=self._log)
+        self._scene_pub = self.create_publisher(SceneObjects, 'scene/objects', RESULT_QOS)
+        self._scene_markers_pub = self.create_publisher(MarkerArray, 'scene/markers',
+                                                        RESULT_QOS)
         self._tf = TransformListener(self)
         self._worker = PlanWorker(
             config, self._binding.settings, manifold, lookup=self._lookup,
@@ -178,6 +185,11 @@ class PlannerNode(Node):
         if not self.context.ok():
             return
         header = Header(stamp=publication.cloud_header.stamp, frame_id=publication.frame)
+        if publication.scene is not None:  # first: a grasp's subscriber may look it up
+            self._scene_pub.publish(scene_objects_message(publication.scene, header))
+            self._scene_markers_pub.publish(scene_markers(publication.scene, header))
+        if not publication.grasps:
+            return
         grasp = publication.grasps[0]
         markers = messages.grasp_markers(grasp, header, publication.friction, self._hand_model,
                                          publication.unit_positions, publication.unit_cells)
@@ -230,14 +242,26 @@ class PlannerNode(Node):
         response.message = f'{reason_name(reply.reason)}: {reply.message} ({cloud})'
         return response
 
+    async def _typed_answer(self, waiter: Waiter, request) -> Reply:
+        """The reply to a typed request (service or goal): planned, or BAD_REQUEST at once."""
+        try:
+            waiter.options = options_of_request(request)
+        except ValueError as error:
+            return Reply(False, BAD_REQUEST, f'bad request: {error}', None)
+        return await self._answer(waiter, request.cloud)
+
+    def _filled(self, answer, reply: Reply):
+        """The service response or action result ``answer`` with ``reply``'s fields."""
+        answer.success, answer.reason, answer.message = reply.success, reply.reason, reply.message
+        answer.cloud_header = reply.header if reply.header is not None else Header()
+        answer.grasps = self._grasp_messages(reply)
+        answer.scene = scene_objects_message(reply.scene, answer.cloud_header)
+        return answer
+
     async def _on_plan_grasp_typed(self, request, response):
-        reply = await self._answer(Waiter(Future(), request.max_grasps, request.target_frame),
-                                   request.cloud)
-        response.success, response.reason, response.message = (reply.success, reply.reason,
-                                                                reply.message)
-        response.cloud_header = reply.header if reply.header is not None else Header()
-        response.grasps = self._grasp_messages(reply)
-        return response
+        reply = await self._typed_answer(
+            Waiter(Future(), request.max_grasps, request.target_frame), request)
+        return self._filled(response, reply)
 
     def _on_reset_fusion(self, request, response):
         forgotten = self._worker.reset_fusion()
@@ -258,7 +282,7 @@ class PlannerNode(Node):
             # A cancel accepted before the goal executed: answered CANCELLED once submitted.
             waiter.cancelled = goal_id in self._settled or goal_handle.is_cancel_requested
         try:
-            reply = await self._answer(waiter, request.cloud)
+            reply = await self._typed_answer(waiter, request)
             with self._lock:
                 settled = self._settled.get(goal_id)
             if reply.reason == CANCELLED and settled is not None:
@@ -267,10 +291,7 @@ class PlannerNode(Node):
             with self._lock:
                 self._goals.pop(goal_id, None)
                 self._settled.pop(goal_id, None)
-        result = PlanGraspAction.Result(
-            success=reply.success, reason=reply.reason, message=reply.message,
-            cloud_header=reply.header if reply.header is not None else Header(),
-            grasps=self._grasp_messages(reply))
+        result = self._filled(PlanGraspAction.Result(), reply)
         if reply.reason == CANCELLED and goal_handle.is_cancel_requested:
             goal_handle.canceled()
         elif reply.success:
@@ -341,7 +362,8 @@ USAGE = """Hierarchical Fingertip Space grasp planner for the Barrett hand.
 
 Subscribes:  points (sensor_msgs/PointCloud2), /tf, /tf_static
 Publishes:   grasp/pose, grasp/joint_states, grasp/preshape, grasp/candidates, grasp/markers,
-             grasp/moveit (moveit_msgs/msg/Grasp, where moveit_msgs is importable)
+             grasp/moveit (moveit_msgs/msg/Grasp, where moveit_msgs is importable),
+             scene/objects (fingertip_grasp_interfaces/msg/SceneObjects), scene/markers
 Services:    plan_grasp_typed (fingertip_grasp_interfaces/srv/PlanGrasp),
              plan_grasp (std_srvs/srv/Trigger), reset_fusion (std_srvs/srv/Trigger)
 Action:      plan_grasp (fingertip_grasp_interfaces/action/PlanGrasp)

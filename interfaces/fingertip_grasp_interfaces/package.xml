@@ -5,7 +5,8 @@
   <version>0.1.0</version>
   <description>
     Messages, services and actions of fingertip_grasp_ros: a planned precision grasp for the
-    Barrett hand (Grasp), and planning on request (the PlanGrasp service and action).
+    Barrett hand (Grasp), the scene it was planned in (SceneObjects, SceneObject), and
+    planning on request (the PlanGrasp service and action).
   </description>
   <maintainer email="maintainers@fingertip-grasp-ros.invalid">fingertip_grasp_ros maintainers</maintainer>
   <license>Apache-2.0</license>
@@ -16,6 +17,7 @@
   <depend>geometry_msgs</depend>
   <depend>sensor_msgs</depend>
   <depend>std_msgs</depend>
+  <depend>trajectory_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 

@@ -26,6 +26,8 @@ def test_every_topic_service_action_and_reason_is_documented():
     for name in ('`points`', '`/tf`', '`/tf_static`', '`grasp/pose`', '`grasp/joint_states`',
                  '`grasp/preshape`', '`grasp/candidates`', '`grasp/markers`', '`grasp/moveit`',
                  '`plan_grasp`',
+                 '`scene/objects`', '`scene/markers`', '`target_point`', '`approach_direction`',
+                 '`palm_box_min`', '`up`', '`grasps[i].trajectory`', '`grasps[i].palm_path`',
                  '`plan_grasp_typed`', '`reset_fusion`',
                  '`fingertip_grasp_interfaces/action/PlanGrasp`',
                  'fastdds_large_clouds.xml', 'FASTRTPS_DEFAULT_PROFILES_FILE'):

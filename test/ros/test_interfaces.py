@@ -18,7 +18,7 @@ from geometry_msgs.msg import Point, Vector3
 from sensor_msgs.msg import PointCloud2
 
 from fingertip_grasp_interfaces.action import PlanGrasp as PlanGraspAction
-from fingertip_grasp_interfaces.msg import Grasp
+from fingertip_grasp_interfaces.msg import Grasp, SceneObject, SceneObjects
 from fingertip_grasp_interfaces.srv import PlanGrasp
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -26,19 +26,35 @@ PACKAGE = ROOT / 'interfaces' / 'fingertip_grasp_interfaces'
 DOCS = ROOT / 'docs' / 'interfaces.md'
 REASONS = {'OK': 0, 'NO_CLOUD': 1, 'CLOUD_REFUSED': 2, 'STALE_CLOUD': 3, 'NO_OBJECT': 4,
            'NO_GRASP': 5, 'TIMEOUT': 6, 'CANCELLED': 7, 'SHUTTING_DOWN': 8,
-           'PLANNER_ERROR': 9, 'NO_TRANSFORM': 10}
+           'PLANNER_ERROR': 9, 'NO_TRANSFORM': 10, 'BAD_REQUEST': 11}
 GRASP_FIELDS = {
     'pose': 'geometry_msgs/PoseStamped', 'pregrasp_pose': 'geometry_msgs/PoseStamped',
     'preshape': 'sensor_msgs/JointState', 'joints': 'sensor_msgs/JointState',
     'quality': 'double', 'reachability_residual': 'double',
     'contacts': 'sequence<geometry_msgs/Point>',
     'contact_normals': 'sequence<geometry_msgs/Vector3>', 'contact_observed': 'sequence<boolean>',
-    'unbalanced_wrench': 'double'}
+    'unbalanced_wrench': 'double', 'trajectory': 'trajectory_msgs/JointTrajectory',
+    'palm_path': 'geometry_msgs/PoseArray'}
 GOAL_FIELDS = {'cloud': 'sensor_msgs/PointCloud2', 'max_grasps': 'uint32',
-               'target_frame': 'string'}
+               'target_frame': 'string', 'target_point': 'geometry_msgs/PointStamped',
+               'target_roi': 'sensor_msgs/RegionOfInterest', 'target_indices': 'sequence<uint32>',
+               'approach_direction': 'geometry_msgs/Vector3Stamped',
+               'approach_half_angle': 'double', 'palm_box_frame': 'string',
+               'palm_box_min': 'geometry_msgs/Point', 'palm_box_max': 'geometry_msgs/Point',
+               'up': 'geometry_msgs/Vector3Stamped'}
 RESULT_FIELDS = {'success': 'boolean', 'reason': 'uint8', 'message': 'string',
                  'cloud_header': 'std_msgs/Header',
-                 'grasps': 'sequence<fingertip_grasp_interfaces/Grasp>'}
+                 'grasps': 'sequence<fingertip_grasp_interfaces/Grasp>',
+                 'scene': 'fingertip_grasp_interfaces/SceneObjects'}
+SCENE_FIELDS = {'header': 'std_msgs/Header', 'has_plane': 'boolean',
+                'plane_normal': 'geometry_msgs/Vector3', 'plane_offset': 'double',
+                'plane_inferred': 'boolean', 'plane_points': 'uint32',
+                'objects': 'sequence<fingertip_grasp_interfaces/SceneObject>', 'taken': 'int32',
+                'taken_reason': 'string', 'description': 'string',
+                'warnings': 'sequence<string>'}
+OBJECT_FIELDS = {'centroid': 'geometry_msgs/Point', 'box_min': 'geometry_msgs/Point',
+                 'box_max': 'geometry_msgs/Point', 'size_on_plane': 'geometry_msgs/Vector3',
+                 'points': 'uint32', 'cut_by_border': 'boolean'}
 FEEDBACK_FIELDS = {'stage': 'string', 'rounds': 'uint32', 'best_quality': 'double'}
 
 
@@ -54,6 +70,8 @@ def test_fields_and_types_are_as_documented():
     assert PlanGraspAction.Goal.get_fields_and_field_types() == GOAL_FIELDS
     assert PlanGraspAction.Result.get_fields_and_field_types() == RESULT_FIELDS
     assert PlanGraspAction.Feedback.get_fields_and_field_types() == FEEDBACK_FIELDS
+    assert SceneObjects.get_fields_and_field_types() == SCENE_FIELDS
+    assert SceneObject.get_fields_and_field_types() == OBJECT_FIELDS
 
 
 def test_service_and_action_share_the_reason_codes():
@@ -73,7 +91,8 @@ def field_lines(path: Path):
         yield number + 1, text, above.startswith('#') or '#' in text
 
 
-@pytest.mark.parametrize('source', ['msg/Grasp.msg', 'srv/PlanGrasp.srv',
+@pytest.mark.parametrize('source', ['msg/Grasp.msg', 'msg/SceneObjects.msg',
+                                    'msg/SceneObject.msg', 'srv/PlanGrasp.srv',
                                     'action/PlanGrasp.action'])
 def test_every_field_and_constant_is_commented_in_the_source(source):
     undocumented = [f'{number}: {text}' for number, text, commented
@@ -83,7 +102,8 @@ def test_every_field_and_constant_is_commented_in_the_source(source):
 
 def test_the_docs_describe_every_field_and_reason():
     text = DOCS.read_text()
-    for name in [*GRASP_FIELDS, *GOAL_FIELDS, *RESULT_FIELDS, *FEEDBACK_FIELDS]:
+    for name in [*GRASP_FIELDS, *GOAL_FIELDS, *RESULT_FIELDS, *FEEDBACK_FIELDS,
+                 *SCENE_FIELDS, *OBJECT_FIELDS]:
         assert re.search(rf'`{name}`', text), name
     for name, value in REASONS.items():
         assert f'| `{name}` | {value} |' in text, name

@@ -28,14 +28,21 @@ class ApproachConstraint:
     half_angle : float
         Degrees the palm's approach may turn from ``direction``. Range [0, 180].
     palm_min, palm_max : tuple of 3 float or None
-        Corners (m, the cloud's frame) of the box the palm's origin must stay in; both or
+        Corners (m, the box's frame) of the box the palm's origin must stay in; both or
         neither.
+    box_rotation : tuple of 3 tuples of 3 float or None
+        The box's axes in the cloud's frame (columns, a rotation matrix; a box given in an
+        arm's frame is axis-aligned there); None: the cloud's own axes.
+    box_origin : tuple of 3 float or None
+        The box frame's origin in the cloud's frame (m); None: the cloud's origin.
     """
 
     direction: tuple | None = None
     half_angle: float = 180.0
     palm_min: tuple | None = None
     palm_max: tuple | None = None
+    box_rotation: tuple | None = None
+    box_origin: tuple | None = None
 
     def __post_init__(self):
         if self.direction is not None:
@@ -58,6 +65,19 @@ class ApproachConstraint:
                                  f'{self.palm_min!r}, {self.palm_max!r}')
             object.__setattr__(self, 'palm_min', tuple(low.tolist()))
             object.__setattr__(self, 'palm_max', tuple(high.tolist()))
+        if self.box_rotation is not None:
+            rotation = np.asarray(self.box_rotation, dtype=float)
+            if rotation.shape != (3, 3) or not np.allclose(rotation @ rotation.T, np.eye(3),
+                                                           atol=1e-6):
+                raise ValueError(f'a palm box rotation is a 3 x 3 rotation matrix, got '
+                                 f'{self.box_rotation!r}')
+            object.__setattr__(self, 'box_rotation', tuple(map(tuple, rotation.tolist())))
+        if self.box_origin is not None:
+            origin = np.asarray(self.box_origin, dtype=float)
+            if origin.shape != (3,) or not np.all(np.isfinite(origin)):
+                raise ValueError(f'a palm box origin is 3 finite numbers, got '
+                                 f'{self.box_origin!r}')
+            object.__setattr__(self, 'box_origin', tuple(origin.tolist()))
 
     @property
     def active(self) -> bool:
@@ -80,6 +100,10 @@ class ApproachConstraint:
         positions = np.asarray(positions, dtype=float).reshape(-1, 3)
         if self.palm_min is None:
             return np.zeros(len(positions))
+        if self.box_origin is not None:
+            positions = positions - np.asarray(self.box_origin)
+        if self.box_rotation is not None:  # into the box's frame
+            positions = positions @ np.asarray(self.box_rotation)
         outside = np.maximum(np.asarray(self.palm_min) - positions, 0.0) + np.maximum(
             positions - np.asarray(self.palm_max), 0.0)
         return np.linalg.norm(outside, axis=1)
@@ -101,7 +125,9 @@ class ApproachConstraint:
                          '{:.2f})'.format(self.half_angle, *self.direction))
         if self.palm_min is not None:
             parts.append('the palm box ({:.3f}, {:.3f}, {:.3f}) to ({:.3f}, {:.3f}, '
-                         '{:.3f})'.format(*self.palm_min, *self.palm_max))
+                         '{:.3f})'.format(*self.palm_min, *self.palm_max) + (
+                             " (in the box's own frame)" if self.box_rotation is not None
+                             or self.box_origin is not None else ''))
         return ' and '.join(parts) or 'no approach constraint'
 
     def to_dict(self) -> dict:

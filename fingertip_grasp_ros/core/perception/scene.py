@@ -175,11 +175,18 @@ class SceneObject:
         its height above the plane, metres.
     points : int
         Full-resolution points.
+    box_min, box_max : ndarray, shape (3,)
+        The axis-aligned box of its points in the cloud's frame, metres.
+    cut_by_border : bool
+        Whether it touches an organised cloud's image border (its far side may be missing).
     """
 
     centroid: np.ndarray
     extent: np.ndarray
     points: int
+    box_min: np.ndarray | None = None
+    box_max: np.ndarray | None = None
+    cut_by_border: bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -364,7 +371,8 @@ def prepare_scene(cloud: PointCloud, config: SceneConfig = SceneConfig(),
         chosen = index[labels == label]
         if len(chosen):
             members.append(chosen)
-            objects.append(_summary(cloud.points[chosen], plane))
+            objects.append(_summary(cloud.points[chosen], plane,
+                                    _cut_by_border(cloud, chosen)))
     if not objects:
         return Scene(None, np.zeros((0, 3)), plane)
     choice = choose_object(objects, members, cloud, config.target, target)
@@ -381,7 +389,7 @@ def prepare_scene(cloud: PointCloud, config: SceneConfig = SceneConfig(),
                  warnings)
 
 
-def _summary(points: np.ndarray, plane: SupportPlane) -> SceneObject:
+def _summary(points: np.ndarray, plane: SupportPlane, cut: bool) -> SceneObject:
     u, v = tangent_basis(plane.normal)
     flat = np.column_stack([points @ u, points @ v])
     flat -= flat.mean(axis=0)
@@ -389,20 +397,25 @@ def _summary(points: np.ndarray, plane: SupportPlane) -> SceneObject:
     sides = np.ptp(flat @ axes.T, axis=0)
     return SceneObject(points.mean(axis=0), np.r_[np.sort(sides)[::-1],
                                                   float(np.max(plane.height(points)))],
-                       len(points))
+                       len(points), points.min(axis=0), points.max(axis=0), cut)
+
+
+def _cut_by_border(cloud: PointCloud, member: np.ndarray) -> bool:
+    """Whether the points ``member`` of an organised ``cloud`` reach its image's border."""
+    if cloud.pixels is None:
+        return False
+    rows, columns = cloud.pixels[member].T
+    height, width = cloud.image_shape
+    return bool(rows.min() < _BORDER_PIXELS or columns.min() < _BORDER_PIXELS
+                or rows.max() >= height - _BORDER_PIXELS
+                or columns.max() >= width - _BORDER_PIXELS)
 
 
 def _warnings(cloud: PointCloud, member: np.ndarray, chosen: SceneObject,
               config: SceneConfig) -> list[str]:
     warnings = []
-    if cloud.pixels is not None:
-        rows, columns = cloud.pixels[member].T
-        height, width = cloud.image_shape
-        if (rows.min() < _BORDER_PIXELS or columns.min() < _BORDER_PIXELS
-                or rows.max() >= height - _BORDER_PIXELS
-                or columns.max() >= width - _BORDER_PIXELS):
-            warnings.append('the object is cut by the image border: its far side may be '
-                            'missing')
+    if chosen.cut_by_border:
+        warnings.append('the object is cut by the image border: its far side may be missing')
     low, high = np.asarray(config.workspace_min), np.asarray(config.workspace_max)
     points = cloud.points[member]
     if np.any(np.isfinite(low) & (points.min(axis=0) < low + config.cluster_distance)) or \

@@ -42,3 +42,18 @@ bool[] contact_observed
 # contacts: 0 is an equilibrium grasp. NaN when it was not computed (rosidl cannot default a
 # float to NaN, so a new message holds 0: a producer that does not compute it sets NaN).
 float64 unbalanced_wrench
+
+# The hand's joint trajectory, for a hand's JointTrajectoryController: the 8 joints of
+# preshape by name; point 0 is the pre-shape (reached from the open hand: flexion joints at 0,
+# spread at the pre-shape's), point 1 the closed grasp (joints), point 2 every flexion joint
+# trajectory_squeeze rad further closed (the squeeze margin that presses the fingers on the
+# object, within the joint limits). Each segment takes as long as its slowest joint needs at
+# the BH8-282's joint speed (1 rad/s); velocities are given at every point, 0 at the last.
+# header.stamp is zero (start when received) and header.frame_id empty (joints have no frame).
+trajectory_msgs/JointTrajectory trajectory
+
+# The palm's path (palm_link poses, same orientation throughout): poses[0] is pregrasp_pose,
+# poses[1] pose, poses[2] the lift: pose moved lift_distance m (a node parameter) along up
+# (given, from up_frame, the support plane's normal, or estimated; without any, back along
+# the approach). header as pose.header.
+geometry_msgs/PoseArray palm_path
