@@ -75,8 +75,16 @@ def options_in_cloud(options: PlanOptions, settings: dict, cloud: PointCloud, st
     Refusal
         NO_TRANSFORM when TF cannot bring a frame of the request (or of the default
         constraint) to the cloud's at ``stamp_ns``; BAD_REQUEST for an image region on a
-        cloud without pixels (unorganised, or fused).
+        cloud without pixels (unorganised, or fused), or a value the planner refuses.
     """
+    try:
+        return _inputs(options, settings, cloud, stamp_ns, lookup)
+    except ValueError as error:  # a target or constraint the planner's own checks refuse
+        raise Refusal(BAD_REQUEST, f'bad request: {error}') from None
+
+
+def _inputs(options: PlanOptions, settings: dict, cloud: PointCloud, stamp_ns: int,
+            lookup) -> PlanInputs:
     def moved(frame: str, what: str) -> RigidTransform:
         if not frame or frame == cloud.frame_id:
             return RigidTransform.identity()

@@ -76,10 +76,14 @@ class PlanOptions:
 NO_OPTIONS = PlanOptions()
 
 
+#: The largest coordinate a request may give: beyond it, a length overflows.
+_LARGEST = 1e6
+
+
 def _finite(values, name: str) -> tuple:
     values = tuple(float(v) for v in values)
-    if not all(math.isfinite(v) for v in values):
-        raise ValueError(f'{name} must be finite, got {values}')
+    if not all(math.isfinite(v) and abs(v) <= _LARGEST for v in values):
+        raise ValueError(f'{name} must be finite, at most {_LARGEST:g} in size, got {values}')
     return values
 
 

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 import rclpy
 from numpy.testing import assert_allclose
+from rclpy.action import ActionClient
+from rclpy.action.client import GoalStatus
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -17,6 +19,7 @@ from geometry_msgs.msg import TransformStamped
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
+from fingertip_grasp_interfaces.action import PlanGrasp as PlanGraspAction
 from fingertip_grasp_interfaces.msg import SceneObjects
 from fingertip_grasp_interfaces.srv import PlanGrasp
 from fingertip_grasp_ros.core.geometry.mesh import make_box
@@ -246,3 +249,40 @@ def test_up_in_the_request_is_used(node_and_driver, clutter, manifold):
     request.up.vector.z = -2.0
     flipped = call_service(driver.typed, request)
     assert_allclose(xyz(flipped.scene.plane_normal), -up_optical, atol=1e-9)
+
+
+def test_the_action_takes_the_same_target_and_answers_the_scene(node_and_driver, clutter,
+                                                               manifold):
+    node, driver = node_and_driver
+    scene, view = clutter
+    low, high = scene.neighbours[0].vertices.min(axis=0), scene.neighbours[0].vertices.max(axis=0)
+    client = ActionClient(driver, PlanGraspAction, 'plan_grasp')
+    try:
+        assert client.wait_for_server(timeout_sec=10.0)
+
+        def result_of(goal_message):
+            goal = client.send_goal_async(goal_message)
+            assert wait_for(goal.done, 10.0) and goal.result().accepted
+            result = goal.result().get_result_async()
+            assert wait_for(result.done, 120.0)
+            return result.result()
+        goal = PlanGraspAction.Goal(cloud=optical_cloud_message(view.view, Time(sec=34)),
+                                    target_frame='table')
+        goal.target_point.header.frame_id = 'table'
+        goal.target_point.point.x, goal.target_point.point.y, goal.target_point.point.z = (
+            float(v) for v in 0.5 * (low + high))
+        done = result_of(goal)
+        assert done.status == GoalStatus.STATUS_SUCCEEDED, done.result.message
+        answer = done.result
+        assert answer.scene.header.frame_id == 'table' and len(answer.scene.objects) == 2
+        assert in_box(xyz(answer.scene.objects[answer.scene.taken].centroid), low, high, 0.0)[0]
+        contacts = np.array([xyz(c) for c in answer.grasps[0].contacts])
+        assert np.all(in_box(contacts, low, high, 0.015))
+        assert len(answer.grasps[0].trajectory.points) == 3
+
+        goal.target_roi.width = goal.target_roi.height = 10  # two targets
+        refused = result_of(goal)
+        assert refused.status == GoalStatus.STATUS_ABORTED
+        assert refused.result.reason == R.BAD_REQUEST and refused.result.scene.taken == -1
+    finally:
+        client.destroy()

@@ -105,6 +105,7 @@ def test_parts_the_request_does_not_give_are_the_nodes():
     ({'approach_direction__vector__z': 1.0, 'approach_half_angle': 181.0}, '(0, 180]'),
     ({'palm_box_min__x': 0.2, 'palm_box_max__x': 0.1}, 'below palm_box_max'),
     ({'up__vector__x': math.nan}, 'up must be finite'),
+    ({'up__vector__x': 1e300}, 'up must be finite, at most 1e+06'),
     ({'target_point__header__frame_id': '/table'}, "without a leading '/'"),
 ])
 def test_bad_fields_are_refused_with_what_is_wrong(fields, words):
