@@ -43,6 +43,7 @@ class Run(NamedTuple):
     load_start: float
     load_end: float
     folder: str
+    cpu_by_kind: dict  # process kind -> CPU seconds
 
 
 def rows_of(folder: str) -> dict:
@@ -79,7 +80,8 @@ def main():
         started = time.perf_counter()
         build_dataset(objects, folder, settings, backend=backend)
         wall = time.perf_counter() - started
-        runs.append(Run(label, repeat, wall, meter.stop(), load, os.getloadavg()[0], folder))
+        runs.append(Run(label, repeat, wall, meter.stop(), load, os.getloadavg()[0], folder,
+                        meter.by_kind()))
 
     local = f'local --jobs {args.jobs}'
     for repeat in range(args.repeats):  # interleaved, so the load's drift falls on all three
@@ -116,6 +118,14 @@ def main():
         print(f'| {label} | {len(mine)} | {wall / len(mine):.1f} s | '
               f'{100 * local_wall / wall:.0f} % | '
               f'{sum(run.cpu for run in mine) / len(mine) / max(grasps, 1):.1f} |')
+    print('\nCPU seconds by process kind, summed over the runs of each backend:')
+    for label in labels:
+        kinds = {}
+        for run in (run for run in runs if run.label == label):
+            for kind, seconds in run.cpu_by_kind.items():
+                kinds[kind] = kinds.get(kind, 0.0) + seconds
+        print(f'* {label}: ' + ', '.join(f'{kind} {seconds:.1f}' for kind, seconds in
+                                         sorted(kinds.items(), key=lambda item: -item[1])))
 
 
 if __name__ == '__main__':

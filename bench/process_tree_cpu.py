@@ -22,6 +22,25 @@ def _stat(pid: int):
     return int(fields[1]), (int(fields[11]) + int(fields[12])) / _TICKS
 
 
+def process_kind(pid: int) -> str:
+    """What a process is, in a word: ``ray worker`` (Ray retitles its workers ``ray::…``), a
+    program's name (``raylet``, ``gcs_server``), a Python script's (``agent.py``), or
+    ``python -c`` (a spawned pool worker); ``gone`` when it has ended."""
+    try:
+        with open(f'/proc/{pid}/comm') as comm:
+            name = comm.read().strip()
+        with open(f'/proc/{pid}/cmdline', 'rb') as cmdline:
+            words = [w.decode(errors='replace') for w in cmdline.read().split(b'\0') if w]
+    except OSError:
+        return 'gone'
+    if name.startswith('ray::') or (words and words[0].startswith('ray::')):
+        return 'ray worker'
+    if not name.startswith('python'):
+        return name
+    script = next((w for w in words[1:] if not w.startswith('-')), '')
+    return os.path.basename(script) if script.endswith('.py') else 'python -c'
+
+
 def tree_cpu(root: int) -> dict:
     """``{pid: CPU seconds}`` of ``root`` and every live process under it."""
     stats = {}
@@ -47,13 +66,16 @@ class TreeCpuMeter:
 
     def __init__(self, interval: float = 0.5):
         self.interval = interval
-        self._seen, self._base = {}, {}
+        self._seen, self._base, self._kinds = {}, {}, {}
         self._stop = threading.Event()
         self._thread = None
 
     def _sample(self) -> None:
         for pid, seconds in tree_cpu(os.getpid()).items():
             self._seen[pid] = max(self._seen.get(pid, 0.0), seconds)
+            kind = process_kind(pid)
+            if kind == 'ray worker' or pid not in self._kinds:  # a worker is retitled late
+                self._kinds[pid] = kind
 
     def _run(self) -> None:
         while not self._stop.wait(self.interval):
@@ -72,4 +94,12 @@ class TreeCpuMeter:
         self._stop.set()
         self._thread.join()
         self._sample()
-        return sum(seconds - self._base.get(pid, 0.0) for pid, seconds in self._seen.items())
+        return sum(self.by_kind().values())
+
+    def by_kind(self) -> dict:
+        """CPU seconds since :meth:`start` by :func:`process_kind` (after :meth:`stop`)."""
+        kinds = {}
+        for pid, seconds in self._seen.items():
+            kind = self._kinds.get(pid, 'gone')
+            kinds[kind] = kinds.get(kind, 0.0) + seconds - self._base.get(pid, 0.0)
+        return kinds
