@@ -286,3 +286,29 @@ def test_the_action_takes_the_same_target_and_answers_the_scene(node_and_driver,
         assert refused.result.reason == R.BAD_REQUEST and refused.result.scene.taken == -1
     finally:
         client.destroy()
+
+
+def test_an_image_region_or_point_indices_name_the_second_object(node_and_driver, clutter,
+                                                                manifold):
+    """What a detector gives besides a point: the second object's box in the image, or its
+    pixels (every seventh, row-major); either way the scene takes it."""
+    node, driver = node_and_driver
+    node.set_parameters([Parameter('max_rounds', value=10)])  # which object is checked
+    scene, view = clutter
+    low, high = scene.neighbours[0].vertices.min(axis=0), scene.neighbours[0].vertices.max(axis=0)
+    rows, columns = np.nonzero(view.view.hits == 2)
+    width = view.view.hits.shape[1]
+    cloud = optical_cloud_message(view.view, Time(sec=35))
+    region = PlanGrasp.Request(cloud=cloud, target_frame='table')
+    region.target_roi.x_offset, region.target_roi.y_offset = int(columns.min()), int(rows.min())
+    region.target_roi.width = int(columns.max() - columns.min() + 1)
+    region.target_roi.height = int(rows.max() - rows.min() + 1)
+    pixels = PlanGrasp.Request(cloud=cloud, target_frame='table')
+    pixels.target_indices = [int(i) for i in (rows * width + columns)[::7]]
+    for request in (region, pixels):
+        answer = call_service(driver.typed, request)
+        assert answer.reason in (R.OK, R.NO_GRASP), answer.message
+        found = answer.scene
+        assert len(found.objects) == 2
+        assert in_box(xyz(found.objects[found.taken].centroid), low, high, 0.0)[0]
+        assert ('target_roi' if request is region else 'target_indices') in found.taken_reason

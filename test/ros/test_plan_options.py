@@ -6,6 +6,7 @@ import re
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
 from numpy.testing import assert_allclose
 from scipy.spatial.transform import Rotation
 
@@ -152,3 +153,53 @@ def test_the_scene_is_reported_in_the_answers_frame():
     same = scene_report(scene, why, 'camera_optical')
     assert_allclose(same.objects[0].box_min, objects[0].box_min)
     assert same.plane_offset == 0.5
+
+
+_NUMBERS = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.just(0.0),
+                     st.floats(-2.0, 2.0))
+_FRAMES = st.sampled_from(['', 'table', 'camera_optical', 'nowhere', '/table'])
+
+
+@st.composite
+def random_requests(draw):
+    """Requests with any mix of the optional fields, sane or not."""
+    message = PlanGrasp.Request()
+    for stamped, value in ((message.target_point, 'point'), (message.approach_direction,
+                           'vector'), (message.up, 'vector')):
+        if draw(st.booleans()):
+            stamped.header.frame_id = draw(_FRAMES)
+            target = getattr(stamped, value)
+            target.x, target.y, target.z = (draw(_NUMBERS) for _ in range(3))
+    if draw(st.booleans()):
+        roi = message.target_roi
+        roi.x_offset, roi.y_offset, roi.width, roi.height = (
+            draw(st.integers(0, 2 ** 32 - 1)) for _ in range(4))
+    if draw(st.booleans()):
+        message.target_indices = draw(st.lists(st.integers(0, 2 ** 32 - 1), max_size=20))
+    message.approach_half_angle = draw(_NUMBERS)
+    if draw(st.booleans()):
+        message.palm_box_frame = draw(_FRAMES)
+        for corner in (message.palm_box_min, message.palm_box_max):
+            corner.x, corner.y, corner.z = (draw(_NUMBERS) for _ in range(3))
+    return message
+
+
+@settings(max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(random_requests())
+def test_any_request_is_planned_or_refused_with_a_reason(message):
+    """Whatever a client sends: options, or a ValueError (BAD_REQUEST); then inputs, or a
+    Refusal with its code. Nothing else escapes."""
+    try:
+        options = options_of_request(message)
+    except ValueError as error:
+        assert str(error)
+        return
+    try:
+        inputs = options_in_cloud(options, SETTINGS, cloud(), 7 * 10 ** 9, lookup)
+    except Refusal as refusal:
+        assert refusal.code in (BAD_REQUEST, NO_TRANSFORM) and refusal.message
+        return
+    if inputs.cloud.up is not None:
+        assert abs(np.linalg.norm(inputs.cloud.up) - 1.0) < 1e-9
+    if inputs.approach is not None:  # made only when it constrains something
+        assert inputs.approach.active
