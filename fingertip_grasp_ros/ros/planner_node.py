@@ -247,6 +247,7 @@ class PlannerNode(Node):
         try:
             waiter.options = options_of_request(request)
         except ValueError as error:
+            self._log('warning', f'request refused: {error}')
             return Reply(False, BAD_REQUEST, f'bad request: {error}', None)
         return await self._answer(waiter, request.cloud)
 

@@ -12,10 +12,12 @@ from rclpy.action import ActionClient
 from rclpy.action.client import GoalStatus
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
+from rclpy.qos import qos_profile_sensor_data
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from scipy.spatial.transform import Rotation
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import TransformStamped
+from sensor_msgs.msg import PointCloud2
 from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
@@ -31,7 +33,9 @@ from fingertip_grasp_ros.ros.tf_listener import TF_STATIC_QOS
 from fingertip_grasp_ros.sim.objects import load_object
 from fingertip_grasp_ros.sim.tabletop import TabletopScene
 
-from node_helpers import PARTIAL_VIEW_PARAMETERS, call_service, optical_cloud_message, wait_for
+from node_helpers import (
+    PARTIAL_VIEW_PARAMETERS, call_service, optical_cloud_message, publish_until_received,
+    wait_for)
 
 R = PlanGrasp.Response
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -312,3 +316,25 @@ def test_an_image_region_or_point_indices_name_the_second_object(node_and_driver
         assert len(found.objects) == 2
         assert in_box(xyz(found.objects[found.taken].centroid), low, high, 0.0)[0]
         assert ('target_roi' if request is region else 'target_indices') in found.taken_reason
+
+
+def test_automatic_plans_keep_to_the_default_constraint(ros_context, spin, clutter, manifold):
+    """An automatic plan has no request: the node's approach parameters are its constraint.
+    From below the table nothing grasps, so the scene is published and no grasp is."""
+    scene, view = clutter
+    node = spin(PlannerNode(context=ros_context, parameter_overrides=[
+        *PARTIAL_VIEW_PARAMETERS, Parameter('max_rounds', value=3),
+        Parameter('approach_frame', value='table'),
+        Parameter('approach_direction', value=[0.0, 0.0, 1.0]),
+        Parameter('approach_half_angle', value=10.0)]))
+    driver = spin(rclpy.create_node('auto_driver', context=ros_context))
+    got = []
+    driver.create_subscription(SceneObjects, 'scene/objects', got.append, LATCHED)
+    static_tf = driver.create_publisher(TFMessage, '/tf_static', TF_STATIC_QOS)
+    static_tf.publish(table_tf(view))
+    assert wait_for(lambda: node._tf.buffer.can_transform('table', 'camera_depth_optical'))
+    points = driver.create_publisher(PointCloud2, 'points', qos_profile_sensor_data)
+    publish_until_received(node, points, optical_cloud_message(view.view, Time(sec=36)))
+    assert wait_for(lambda: got and node.idle, 120.0)
+    assert len(got[-1].objects) == 2 and got[-1].header.stamp.sec == 36
+    assert node.counters['planned'] == 1 and node.counters['published'] == 0
