@@ -202,6 +202,8 @@ def _command_evaluate(args) -> int:
     print(evaluate.markdown_table(rows), end='')
     print(f'tables: {os.path.join(args.out, "results.md")}, '
           f'{os.path.join(args.out, "results.csv")}; runs: {os.path.join(args.out, "runs.jsonl")}')
+    if args.execute == 'trajectory':
+        _print_paired(evaluate._read_records(os.path.join(args.out, 'runs.jsonl')), args.out)
     if args.plot:
         records = evaluate._read_records(os.path.join(args.out, 'runs.jsonl'))
         evaluate.plot_tolerance(rows, os.path.join(args.out, 'tolerance.png'))
@@ -209,6 +211,16 @@ def _command_evaluate(args) -> int:
                 records, args.out):
             print(f'picture: {path}')
     return 0
+
+
+def _print_paired(records, out: str) -> None:
+    """The trajectory against the joint states on the same grasps, and where it is."""
+    from fingertip_grasp_ros.tools.execution_comparison import (
+        paired_holds, paired_table, write_paired_table)
+    path = write_paired_table(records, out)
+    if path:
+        print(paired_table(paired_holds(records)), end='')
+        print(f'trajectory against joints: {path}')
 
 
 def _command_demo(args) -> int:

@@ -140,6 +140,11 @@ def run_layout(task: ClutterTask) -> list[dict]:
                              trajectory=grasp.trajectory if task.execute == 'trajectory'
                              else None)
             record.update(held=hold.held, held_reason=hold.reason, held_phase=hold.phase)
+            if task.execute == 'trajectory':  # the same grasp closed by the drive, beside it
+                joints = held_test(placed.mesh, grasp.joint_positions, position, quat,
+                                   preshape_positions=grasp.preshape_positions,
+                                   friction=task.friction, table=TABLE)
+                record.update(held_joints=joints.held, held_joints_reason=joints.reason)
     return records
 
 
@@ -271,4 +276,10 @@ def clutter_command(args, objects, radii, noise, settings, backend) -> int:
     print(clutter_table(rows), end='')
     print(f'table: {os.path.join(args.out, "clutter.md")}; '
           f'records: {os.path.join(args.out, "clutter.jsonl")}')
+    if args.execute == 'trajectory':
+        from fingertip_grasp_ros.tools.execution_comparison import (
+            paired_holds, paired_table, write_paired_table)
+        records = _read(os.path.join(args.out, 'clutter.jsonl'))
+        print(paired_table(paired_holds(records)), end='')
+        print(f'trajectory against joints: {write_paired_table(records, args.out)}')
     return 0

@@ -169,6 +169,11 @@ def run_task(task: Task) -> dict:
         if hold is not None:
             record.update(held=hold.held, held_reason=hold.reason, held_drift=hold.drift,
                           mass=hold.mass, held_phase=hold.phase)
+        if hold is not None and task.execute == 'trajectory':  # the same grasp, both ways
+            joints = held_test(mesh, grasp.joint_positions, position, quat,
+                               preshape_positions=grasp.preshape_positions,
+                               friction=task.friction, table=truth.support)
+            record.update(held_joints=joints.held, held_joints_reason=joints.reason)
         if task.protocol and hold is not None:  # the field's protocol (DexGraspBench), beside ours
             verdict = disturbance_test(mesh, grasp.joint_positions, position, quat,
                                        preshape_positions=grasp.preshape_positions,
