@@ -93,8 +93,8 @@ def run_layout(task: ClutterTask) -> list[dict]:
 
     planner = _planner(task)
     layout = clutter_layout(task.names, np.random.default_rng([task.seed, task.run]))
-    view = ClutterScene(layout).view(noise_std=task.noise,
-                                     rng=np.random.default_rng([task.seed, task.run, 1]))
+    scene = ClutterScene(layout)
+    view = scene.view(noise_std=task.noise, rng=np.random.default_rng([task.seed, task.run, 1]))
     rotation, origin = view.camera_pose
     nearest_gaps = layout.to_dict()['nearest_gaps']
     records = []
@@ -104,6 +104,7 @@ def run_layout(task: ClutterTask) -> list[dict]:
             record = {'run': task.run, 'count': len(layout.objects), 'index': index,
                       'object': placed.name, 'names': list(task.names),
                       'execute': task.execute, 'seen_points': len(seen),
+                      'camera_distance': scene.camera.distance,
                       'nearest_gap': nearest_gaps[index] if nearest_gaps else None,
                       'planned': False, 'stable': False, 'held': False, 'taken': None,
                       'wrong_object_touched': False, 'neighbour_hit': False}
