@@ -26,7 +26,7 @@ from typing import NamedTuple
 
 from process_tree_cpu import TreeCpuMeter
 
-from fingertip_grasp_ros.tools.backends import LocalBackend, RayBackend
+from fingertip_grasp_ros.tools.backends import LocalBackend, RayBackend, ray_init_options
 from fingertip_grasp_ros.tools.dataset import (
     TIMING_COLUMNS, DatasetSettings, build_dataset, read_object_file)
 
@@ -88,7 +88,7 @@ def main():
         timed(local, repeat, LocalBackend(args.jobs))
         timed(f'ray, local cluster of {args.jobs} started in the run', repeat,
               RayBackend(num_cpus=args.jobs))
-        ray.init(num_cpus=args.jobs, include_dashboard=False, log_to_driver=False)
+        ray.init(num_cpus=args.jobs, **ray_init_options())
         timed(f'ray, cluster of {args.jobs} already running', repeat, RayBackend())
         ray.shutdown()
     reference = rows_of(runs[0].folder)

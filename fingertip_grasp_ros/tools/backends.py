@@ -102,12 +102,10 @@ class RayBackend:
             return
         started_here = not ray.is_initialized()
         if started_here:
-            options = dict(include_dashboard=False, log_to_driver=False,
-                           runtime_env={'env_vars': _worker_environment()})
             if self.address is None:
-                ray.init(num_cpus=self.num_cpus, **options)
+                ray.init(num_cpus=self.num_cpus, **ray_init_options())
             else:
-                ray.init(address=self.address, **options)
+                ray.init(address=self.address, **ray_init_options())
         try:
             remote = ray.remote(num_cpus=1, max_retries=self.max_retries)(function)
             pending = [remote.remote(task) for task in tasks]
@@ -118,6 +116,21 @@ class RayBackend:
         finally:
             if started_here:
                 ray.shutdown()
+
+
+def ray_init_options() -> dict:
+    """The keywords of ``ray.init`` for our tasks (the backend's own, and for a caller that
+    starts Ray itself): no dashboard, workers' output not copied here, and the workers'
+    environment: one thread per numerical library, and ``RAY_worker_niceness`` 0.
+
+    Ray lowers its workers' priority by 15 (its ``worker_niceness``) to keep its own processes
+    responsive. On a machine shared with other work, a niceness of 15 gives the workers a
+    small part of the CPU that a local pool's workers, at the driver's niceness, get there
+    (bench/RESULTS.md); at 0 they run at the niceness of the Ray processes that start them,
+    the driver's on a local cluster, like the pool's.
+    """
+    return dict(include_dashboard=False, log_to_driver=False,
+                runtime_env={'env_vars': dict(_worker_environment(), RAY_worker_niceness='0')})
 
 
 def make_backend(name: str, jobs: int = 1, ray_address: str | None = None):

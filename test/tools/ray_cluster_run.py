@@ -13,7 +13,7 @@ import time
 
 import ray
 
-from fingertip_grasp_ros.tools.backends import LocalBackend, RayBackend
+from fingertip_grasp_ros.tools.backends import LocalBackend, RayBackend, ray_init_options
 from fingertip_grasp_ros.tools.dataset import DatasetSettings, build_dataset, read_object_file
 from fingertip_grasp_ros.tools.evaluate import _read_records, evaluate
 
@@ -60,6 +60,10 @@ def kill_a_busy_worker(killed: dict, stop: threading.Event) -> None:
         time.sleep(0.01)
 
 
+def worker_niceness() -> int:
+    return os.nice(0)
+
+
 def dataset_rows(folder: str) -> dict:
     rows = {}
     for name in sorted(os.listdir(folder)):
@@ -79,8 +83,10 @@ def main(out: str) -> None:
     evaluate(out_dir=os.path.join(out, 'evaluate_local'), backend=LocalBackend(2), **evaluation)
 
     ray_files = tempfile.mkdtemp(prefix='ray', dir='/tmp')  # short: Ray's socket paths
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, _temp_dir=ray_files)
+    ray.init(num_cpus=2, _temp_dir=ray_files, **ray_init_options())
     report['ray_node_address'] = ray.nodes()[0]['NodeManagerAddress']
+    report['driver_niceness'] = os.nice(0)
+    report['worker_niceness'] = ray.get(ray.remote(worker_niceness).remote())
     killed, stop = {}, threading.Event()
     killer = threading.Thread(target=kill_a_busy_worker, args=(killed, stop))
     killer.start()

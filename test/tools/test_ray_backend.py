@@ -60,6 +60,12 @@ def test_ray_stays_on_loopback(cluster_report):
     assert cluster_report['ray_node_address'] == '127.0.0.1'
 
 
+def test_ray_workers_run_at_the_drivers_priority(cluster_report):
+    # Ray's default lowers them by 15: on a busy machine they would get a fraction of the CPU
+    # a local pool's workers get
+    assert cluster_report['worker_niceness'] == cluster_report['driver_niceness']
+
+
 def test_a_killed_worker_loses_no_object_and_writes_none_twice(cluster_report):
     assert cluster_report['killed_pid'] is not None  # a worker died while running a task
     written = cluster_report['ray_written']
