@@ -16,7 +16,8 @@ How the grasp's execution-ready parts fill the message (all in ``header``'s fram
 - ``grasp_pose``: the palm frame (``palm_link``). MoveIt takes the pose of the end-effector's
   parent link: where the hand is mounted on a wrist link other than ``palm_link``, the fixed
   mount transform is the user's to apply;
-- ``pre_grasp_approach``: along the palm's +z, the palm path's pre-grasp-to-grasp distance;
+- ``pre_grasp_approach``: along the palm's +z, the palm path's pre-grasp-to-grasp distance
+  (or the node's ``pregrasp_distance``);
   ``post_grasp_retreat``: along the path's lift, its length; ``post_place_retreat``: back
   along the approach, the approach's distance. Each ``min_distance`` is ``min_share`` of its
   ``desired_distance``;
@@ -86,7 +87,8 @@ def _split_postures(trajectory):
 
 
 def moveit_grasp(grasp: Grasp, header: Header, grasp_id: str = '',
-                 allowed_touch_objects=(), min_share: float = MIN_DISTANCE_SHARE):
+                 allowed_touch_objects=(), min_share: float = MIN_DISTANCE_SHARE,
+                 approach_distance: float | None = None):
     """``grasp`` (already in ``header``'s frame) as a ``moveit_msgs/msg/Grasp``.
 
     Parameters
@@ -101,11 +103,16 @@ def moveit_grasp(grasp: Grasp, header: Header, grasp_id: str = '',
         Planning scene object ids the hand may touch (the grasped object's, for one).
     min_share : float
         ``min_distance`` as a share of ``desired_distance``, in [0, 1].
+    approach_distance : float, optional
+        Metres of the approach and the post-place retreat (the node's ``pregrasp_distance``,
+        so the approach starts at the typed answer's ``pregrasp_pose``); default the palm
+        path's pre-grasp-to-grasp distance.
 
     Raises
     ------
     ValueError
-        A grasp without trajectory or palm path, a non-finite value, a bad ``min_share``.
+        A grasp without trajectory or palm path, a non-finite value, a bad ``min_share`` or
+        ``approach_distance``.
     ImportError
         Without ``moveit_msgs`` (:func:`moveit_msgs_available`).
     """
@@ -122,7 +129,11 @@ def moveit_grasp(grasp: Grasp, header: Header, grasp_id: str = '',
     if len(grasp.trajectory.points) < 2:
         raise ValueError('the hand trajectory needs its pre-shape and closing points')
     approach = Rotation.from_quat(grasp.quat_xyzw).as_matrix()[:, 2]
-    approach_distance = float(np.linalg.norm(path[1] - path[0]))
+    if approach_distance is None:
+        approach_distance = float(np.linalg.norm(path[1] - path[0]))
+    elif not (np.isfinite(approach_distance) and approach_distance >= 0):
+        raise ValueError(f'approach_distance must be a finite distance >= 0 m, got '
+                         f'{approach_distance}')
     lift = path[2] - path[1]
     lift_distance = float(np.linalg.norm(lift))
     retreat = lift / lift_distance if lift_distance > _SHORTEST else -approach

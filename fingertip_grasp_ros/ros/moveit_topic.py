@@ -47,16 +47,19 @@ class MoveItGraspTopic:
         else:
             node.get_logger().info(f'moveit_msgs is not importable: no {TOPIC} topic')
 
-    def publish(self, grasps, header, enabled: bool = True) -> int:
+    def publish(self, grasps, header, enabled: bool = True,
+                approach_distance: float | None = None) -> int:
         """Publish ``grasps`` (core Grasps in ``header``'s frame, best first); returns how many
-        went out (0 when disabled or without moveit_msgs). A grasp that cannot be converted is
-        skipped with a warning; the rest still go."""
+        went out (0 when disabled or without moveit_msgs). ``approach_distance`` is passed to
+        :func:`moveit_grasp`. A grasp that cannot be converted is skipped with a warning; the
+        rest still go."""
         if self._publisher is None or not enabled:
             return 0
         sent = 0
         for rank, grasp in enumerate(grasps, start=1):
             try:
-                message = moveit_grasp(grasp, header, grasp_id(header, rank, len(grasps)))
+                message = moveit_grasp(grasp, header, grasp_id(header, rank, len(grasps)),
+                                       approach_distance=approach_distance)
             except ValueError as error:
                 self._log('warning', f'{TOPIC}: grasp {rank} not published: {error}')
                 continue

@@ -198,8 +198,9 @@ class PlannerNode(Node):
         self._preshape_pub.publish(messages.joint_state(grasp, header, preshape=True))
         self._candidates_pub.publish(messages.pose_array(publication.grasps, header))
         self._markers_pub.publish(markers)
-        self._moveit.publish(publication.grasps, header,
-                             self._binding.settings['publish_moveit_grasps'])
+        settings = self._binding.settings
+        self._moveit.publish(publication.grasps, header, settings['publish_moveit_grasps'],
+                             approach_distance=settings['pregrasp_distance'])
         cloud = publication.cloud_header
         self.get_logger().info(f"grasp of cloud '{cloud.frame_id}' @ {stamp_text(cloud.stamp)} "
                                f"published in '{publication.frame}': "

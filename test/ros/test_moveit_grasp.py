@@ -165,7 +165,8 @@ def test_the_node_publishes_each_planned_grasp_for_moveit(ros_context, spin, man
                                                           bunny_partial_view):
     node = spin(PlannerNode(context=ros_context, parameter_overrides=[
         Parameter('auto_plan', value=False), *PARTIAL_VIEW_PARAMETERS,
-        Parameter('publish_moveit_grasps', value=False)]))
+        Parameter('publish_moveit_grasps', value=False),
+        Parameter('pregrasp_distance', value=0.07)]))
     client = spin(rclpy.create_node('moveit_client', context=ros_context))
     received = []
     client.create_subscription(moveit_msgs.Grasp, TOPIC, received.append, QOS)
@@ -198,3 +199,11 @@ def test_the_node_publishes_each_planned_grasp_for_moveit(ros_context, spin, man
         assert_allclose(message.pre_grasp_posture.points[-1].positions,
                         typed_grasp.preshape.position)
         assert message.grasp_quality == pytest.approx(typed_grasp.quality)
+        # The approach starts where the typed answer's pre-grasp pose stands.
+        approach = message.pre_grasp_approach
+        assert approach.desired_distance == pytest.approx(0.07)
+        direction = approach.direction.vector
+        start = (np.array([getattr(message.grasp_pose.pose.position, a) for a in 'xyz'])
+                 - 0.07 * np.array([direction.x, direction.y, direction.z]))
+        assert_allclose(start, [getattr(typed_grasp.pregrasp_pose.pose.position, a)
+                                for a in 'xyz'], atol=1e-9)
