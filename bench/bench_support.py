@@ -5,9 +5,9 @@ import time
 from rclpy.executors import MultiThreadedExecutor
 
 
-def rss_mib() -> float:
-    """This process's resident set size, MiB (Linux /proc)."""
-    with open('/proc/self/status') as status:
+def rss_mib(pid='self') -> float:
+    """The resident set size of this process (or of ``pid``), MiB (Linux /proc)."""
+    with open(f'/proc/{pid}/status') as status:
         for line in status:
             if line.startswith('VmRSS:'):
                 return int(line.split()[1]) / 1024

@@ -11,7 +11,9 @@ camera driver publishes and decoded. Times are this process's CPU seconds
 is the CPU time from its start (the plan's progress callback) to the next one's. With
 ``parallel_stages`` on, the collision surface is made in the second core's worker process:
 the CPU seconds of that process meanwhile are added to the total (``surface_worker``), and the
-wall time of each frame is printed beside it. Prints the
+wall time of each frame is printed beside it. The frame's cost without the search's rounds (``preparation``: the total
+less ``search`` and ``realization``) is given apart: the rounds vary with what the search
+meets, the preparation with the frame. Prints the
 grasp of each frame (same seed, same frame: a change of code that should not change the plan
 must leave these lines alone) and a Markdown table of medians.
 """
@@ -88,6 +90,7 @@ def main():
           f'{platform.python_version()}, {time.strftime("%Y-%m-%d")}; CPU seconds')
     resolutions = [tuple(int(v) for v in r.split('x')) for r in args.resolutions.split(',')]
     totals = {r: [] for r in resolutions}
+    preparation = {r: [] for r in resolutions}
     stages = {r: {} for r in resolutions}
     with GraspPlanner(PlannerConfig()) as planner:
         planner.load_manifold()
@@ -100,25 +103,30 @@ def main():
                     view = scene.view(rng=np.random.default_rng(k)).view
                     total, times, result, wall = frame_to_grasp(planner, view, k)
                     totals[(width, height)].append(total)
+                    prepared = total - times.get('search', 0.0) - times.get('realization', 0.0)
+                    preparation[(width, height)].append(prepared)
                     for stage, seconds in times.items():
                         stages[(width, height)].setdefault(stage, []).append(seconds)
-                    print(f'{name} {width}x{height} frame {k}: {total:.3f} s CPU, '
+                    print(f'{name} {width}x{height} frame {k}: {total:.3f} s CPU '
+                          f'({prepared:.3f} s before the search), '
                           f'{wall:.3f} s wall, '
                           f'{len(view.points.reshape(-1, 3))} pixels; {grasp_line(result)}',
                           flush=True)
     names = sorted({s for r in resolutions for s in stages[r]},
                    key=lambda s: np.median(stages[resolutions[0]].get(s, [0.0])), reverse=True)
-    print('\n| resolution | n | median | p90 | ' + ' | '.join(names) + ' |')
-    print('|---|---|---|---|' + '---|' * len(names))
+    print('\n| resolution | n | median | p90 | preparation (median) | ' + ' | '.join(names)
+          + ' |')
+    print('|---|---|---|---|---|' + '---|' * len(names))
     for r in resolutions:
         print(f'| {r[0]}x{r[1]} | {len(totals[r])} | {np.median(totals[r]):.3f} s | '
-              f'{np.percentile(totals[r], 90):.3f} s | '
+              f'{np.percentile(totals[r], 90):.3f} s | {np.median(preparation[r]):.3f} s | '
               + ' | '.join(f'{np.median(stages[r].get(s, [0.0])):.3f}' for s in names) + ' |')
     if len(resolutions) > 1:
         base = np.median(totals[resolutions[0]])
         for r in resolutions[1:]:
             print(f'{r[0]}x{r[1]} / {resolutions[0][0]}x{resolutions[0][1]} median CPU: '
-                  f'{np.median(totals[r]) / base:.2f}x')
+                  f'{np.median(totals[r]) / base:.2f}x, preparation '
+                  f'{np.median(preparation[r]) / np.median(preparation[resolutions[0]]):.2f}x')
 
 
 if __name__ == '__main__':

@@ -1,6 +1,7 @@
 """Soak: planner_node fed clouds at 30 Hz while several clients call plan_grasp.
 
     .venv/bin/python bench/soak_bench.py [--minutes 10] [--clients 3] [--rate 30]
+        [--trace-after SECONDS]
 
 One process, one rclpy context (so 3.7 MB organised clouds arrive whole; msg_docs, "Large
 clouds"): the node with auto_plan on, a publisher of 640x480 organised tabletop frames
@@ -8,13 +9,18 @@ clouds"): the node with auto_plan on, a publisher of 640x480 organised tabletop 
 table, each from two sides), and ``--clients`` threads each calling plan_grasp back to back.
 Reports resident memory over time, the node's counters (received, dropped, planned,
 published), whether every service call was answered, and the answer latency percentiles.
-Planner settings: the defaults, plan_timeout 20 s.
+Planner settings: the defaults, plan_timeout 20 s. The resident memory of the planner's
+second-core worker process (core/second_core.py) is printed beside the node's. With
+``--trace-after``, tracemalloc starts that many seconds in and the end prints the Python
+allocations that grew most since (it slows allocation: the counters then read lower).
 """
 import argparse
+import multiprocessing
 import os
 import platform
 import threading
 import time
+import tracemalloc
 
 import numpy as np
 import rclpy
@@ -34,6 +40,7 @@ def main():
     parser.add_argument('--minutes', type=float, default=10.0)
     parser.add_argument('--clients', type=int, default=3)
     parser.add_argument('--rate', type=float, default=30.0)
+    parser.add_argument('--trace-after', type=float, default=None)
     args = parser.parse_args()
     packed = tabletop_frames()
     context = rclpy.Context()
@@ -79,6 +86,7 @@ def main():
     period, started, sent, k = 1.0 / args.rate, time.monotonic(), 0, 0
     memory = [(0.0, rss_mib())]
     end = started + 60 * args.minutes
+    traced = None
     while time.monotonic() < end:
         due = started + sent * period
         time.sleep(max(0.0, due - time.monotonic()))
@@ -86,12 +94,26 @@ def main():
                                  driver.get_clock().now().to_msg())
         publisher.publish(message)
         sent += 1
+        if traced is None and args.trace_after is not None and \
+                time.monotonic() - started >= args.trace_after:
+            tracemalloc.start(25)
+            traced = tracemalloc.take_snapshot()
         if time.monotonic() - started >= 30 * (k + 1):
             k += 1
             memory.append((time.monotonic() - started, rss_mib()))
             print(f'  t {memory[-1][0]:5.0f} s  rss {memory[-1][1]:6.0f} MiB  '
-                  f'{node.counters}  calls {calls["answered"]}/{calls["sent"]}', flush=True)
+                  f'{node.counters}  calls {calls["answered"]}/{calls["sent"]}  worker rss '
+                  + ' '.join(f'{rss_mib(p.pid):.0f}' for p in multiprocessing.active_children())
+                  + ' MiB', flush=True)
     stop.set()
+    if traced is not None:
+        grown = tracemalloc.take_snapshot().compare_to(traced, 'traceback')
+        print('Python allocations grown most since tracemalloc started:')
+        for stat in grown[:8]:
+            print(f'  {stat.size_diff / 2**20:+.1f} MiB in {stat.count_diff:+d} blocks, at '
+                  + ' <- '.join(f'{f.filename.split("/")[-1]}:{f.lineno}'
+                                for f in reversed(stat.traceback[-4:])))
+        tracemalloc.stop()
     for thread in threads:
         thread.join(70)
     latency = np.array(calls['latency'])
