@@ -58,7 +58,22 @@ def _pool_now() -> ProcessPoolExecutor:
         if _pool is None:
             _pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context('spawn'),
                                         initializer=_worker_started)
+            _start_from_keeper(_pool)
         return _pool
+
+
+def _start_from_keeper(pool: ProcessPoolExecutor) -> None:
+    """Start the worker from a thread that lives as long as this process: the kernel's
+    parent-death signal follows the thread that started a child, so a worker started by a
+    short-lived thread would be ended with it."""
+    started = threading.Event()
+
+    def keep():
+        pool.submit(os.getpid)  # spawns the worker from this thread
+        started.set()
+        threading.Event().wait()
+    threading.Thread(target=keep, name='second-core', daemon=True).start()
+    started.wait()
 
 
 def _forget(pool: ProcessPoolExecutor) -> None:

@@ -2,6 +2,9 @@
 core (a worker process) while the planning thread goes on is the one the thread would make,
 so a plan of one frame with one seed does not change with ``parallel_stages``."""
 import os
+import subprocess
+import sys
+import textwrap
 
 import numpy as np
 import pytest
@@ -63,3 +66,22 @@ def test_a_daemonic_pool_worker_runs_its_stages_itself():
     import multiprocessing
     with multiprocessing.get_context('spawn').Pool(1) as pool:  # as evaluate --jobs N
         assert pool.map(_stage_in_a_daemonic_process, [0]) == [True]
+
+
+def test_the_worker_outlives_the_thread_that_first_used_it():
+    # in a fresh interpreter: the worker is started by that short-lived thread
+    code = textwrap.dedent('''
+        import os, threading
+        from fingertip_grasp_ros.core.second_core import Pending
+        if __name__ == '__main__':
+            pids = []
+            first = threading.Thread(
+                target=lambda: pids.append(Pending.beside(os.getpid).result()))
+            first.start()
+            first.join()
+            print(pids[0], Pending.beside(os.getpid).result(), os.getpid())
+        ''')
+    run = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         check=True)
+    first, later, caller = run.stdout.split()
+    assert first == later != caller  # the same worker, still there
