@@ -2,6 +2,7 @@
 core (a worker process) while the planning thread goes on is the one the thread would make,
 so a plan of one frame with one seed does not change with ``parallel_stages``."""
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -24,10 +25,17 @@ def frames():
 
 
 def plans(frames, parallel: str):
-    with GraspPlanner(PlannerConfig(parallel_stages=parallel, max_rounds=6)) as planner:
+    # no time budget to speak of: the rounds end at max_rounds, whatever the machine's load
+    config = PlannerConfig(parallel_stages=parallel, max_rounds=6, time_budget=3600)
+    with GraspPlanner(config) as planner:
         results = [planner.plan(frame, seed=seed) for frame in frames for seed in (0, 1)]
         made_in = [planner.prepare(frame)[0].surface_job.pid for frame in frames[-1:]]
     return results, made_in
+
+
+def untimed(reason: str) -> str:
+    """A failure's reason without the seconds it names."""
+    return re.sub(r'\(\d+\.\d s\)', '', reason)
 
 
 def test_parallel_stages_give_the_same_grasp_as_serial_ones(frames):
@@ -37,8 +45,8 @@ def test_parallel_stages_give_the_same_grasp_as_serial_ones(frames):
     assert parallel_pid[0] != os.getpid()  # the surface was made in the worker process
     assert any(result.success for result in serial)
     for one, other in zip(serial, parallel):
-        assert (one.success, one.reason, one.rounds) == (other.success, other.reason,
-                                                        other.rounds)
+        assert (one.success, one.rounds) == (other.success, other.rounds)
+        assert untimed(one.reason) == untimed(other.reason)
         assert len(one.grasps) == len(other.grasps)
         for a, b in zip(one.grasps, other.grasps):
             np.testing.assert_array_equal(a.position, b.position)
