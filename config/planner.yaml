@@ -89,6 +89,8 @@
     candidate_samples: 16
     # Q the realised contacts must exceed; a number in [0, 1]
     min_quality: 0.001
+    # Q a grasp with a contact on inferred surface is preferred to exceed; a number in [0, 1]
+    inferred_min_quality: 0.02
     # distance palm, knuckles and proximal links must keep from the object; a number in [0, 0.05] m
     body_clearance: 0.001
     # hand starts taken through descent, closing and checks per hypothesis; an integer in [1, 100]

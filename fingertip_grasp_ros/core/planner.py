@@ -25,7 +25,7 @@ from fingertip_grasp_ros.core.geometry.cloud import PointCloud
 from fingertip_grasp_ros.core.grasp.disturbance import hull_mass
 from fingertip_grasp_ros.core.grasp.realization_config import RealizationConfig
 from fingertip_grasp_ros.core.grasp.realize import Realizer
-from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
+from fingertip_grasp_ros.core.grasp.shape_hypotheses import ShapeHypothesis
 from fingertip_grasp_ros.core.hand.approach import ApproachConstraint
 from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES
 from fingertip_grasp_ros.core.hand.trajectory import (
@@ -231,7 +231,8 @@ class GraspPlanner:
                                    stop, approach)
         completion = prepared.completion
         result.completion = completion.method
-        alternatives = [SurfaceNormals(h.cloud.points, h.cloud.normals)
+        alternatives = [ShapeHypothesis.of(h.cloud.points, h.cloud.normals, h.kind,
+                                           config.object_mass)
                         for h in completion.hypotheses[1:]]
         mass = config.object_mass or hull_mass(prepared.cloud.points)
 
@@ -240,7 +241,10 @@ class GraspPlanner:
             return Realizer(self.hand, self.manifold, prepared.surface_normals,
                             hierarchy.space.centroid, config.friction, objective.torque_scale,
                             config.cone_edges, config.stage(RealizationConfig), alternatives,
-                            stop, mass, approach)
+                            stop, mass, approach,
+                            # complete scans have no margin: their plans do not move
+                            None if completion.method == 'none'
+                            else ~prepared.cloud.observed_mask)
         try:
             found = self._run_rounds(result, prepared, objective, realizer, rng, stop,
                                      budget_end, mass, progress)
@@ -252,9 +256,10 @@ class GraspPlanner:
         if fresh and job is not None and job.done() and job.pid != os.getpid():
             result.times['surface_worker'] = job.seconds
         result.evaluations = objective.evaluations
-        # grasps on more observed contacts first (they do not rely on the completion), then
-        # the better balanced under the hand's own torques, then Psi
-        ranked = sorted(found, key=lambda k: (-found[k][0].observed_contacts,
+        # within the margin first, then more observed contacts (less reliance on the
+        # completion), then the better balanced under the hand's own torques, then Psi
+        ranked = sorted(found, key=lambda k: (bool(found[k][2]),
+                                              -found[k][0].observed_contacts,
                                               round(found[k][0].unbalanced, 1),
                                               -found[k][0].psi))[:config.grasp_count]
         result.grasps = [_execution_ready(found[key][0], config.stage(ExecutionConfig),
@@ -306,7 +311,8 @@ class GraspPlanner:
         """Run rounds until ``grasp_count`` distinct grasps, ``max_rounds``, the time budget
         or a stop; each failed round's reason, the rounds and the stage times go to
         ``result``; ``make_realizer()`` gives the Realizer at the first realisation. Returns
-        ``{sorted cells: (Grasp, trace)}``."""
+        ``{sorted cells: (Grasp, trace, margin)}``; a grasp under the margin (``margin`` not
+        '') does not count towards ``grasp_count``."""
         config = self.config
         realizer = None
         observed = prepared.cloud.observed_mask
@@ -369,8 +375,9 @@ class GraspPlanner:
                     contact_observed=observed[prepared.surface_normals.nearest(
                         realised.contacts)],
                     unbalanced=realised.unbalanced, load_residual=realised.load_residual,
-                    mass=mass), outcome.trace)
-            if len(found) >= config.grasp_count:
+                    mass=mass), outcome.trace, realised.margin)
+            # one under the margin (Realization.margin) is kept, but the rounds go on
+            if sum(not margin for _, _, margin in found.values()) >= config.grasp_count:
                 break
         return found
 

@@ -39,7 +39,17 @@ with its name:
     contact forces in cones at ``disturbance_friction`` times mu, with every joint holding at
     most ``disturbance_torque_factor`` times its stall torque, resist a load of its weight
     along each of +-x, +-y, +-z
-    (:func:`~fingertip_grasp_ros.core.grasp.disturbance.barrett_disturbance_resistance`).
+    (:func:`~fingertip_grasp_ros.core.grasp.disturbance.barrett_disturbance_resistance`);
+``hold on each hypothesis``
+    with shape completion, ``balance`` and ``loads`` pass on every other kept hypothesis
+    too, the contacts taken to its surface as for ``hypotheses``, with the centre and mass
+    it implies (:mod:`~fingertip_grasp_ros.core.grasp.shape_hypotheses`).
+
+A grasp that passes them all with a contact on inferred (completed) surface is also measured
+against the *margin* such a grasp is wanted to have, where the shape is a guess
+(:meth:`GraspChecks.margin`): Q above ``inferred_min_quality``. A grasp under the margin is
+still a grasp: the planner prefers those within it, and searches on for one while its rounds
+and time last.
 """
 from __future__ import annotations
 
@@ -65,7 +75,8 @@ HYPOTHESIS_REACH = 0.02
 
 #: The checks' names, in the order they run.
 CHECKS = ('distal contacts', 'body clearance', 'table clearance', 'on the target', 'edges',
-          'force closure', 'perturbation', 'hypotheses', 'balance', 'loads')
+          'force closure', 'perturbation', 'hypotheses', 'balance', 'loads',
+          'hold on each hypothesis')
 
 
 @dataclass(frozen=True)
@@ -85,6 +96,9 @@ class Verdict:
         ``balance`` check did not run).
     load_residual : float
         The largest share of a weight-sized load left unresisted (NaN likewise).
+    margin : str
+        Why a grasp that passed is under the margin of a grasp on inferred surface
+        (:meth:`GraspChecks.margin`); '' when within it, on a complete scan, or failed.
     """
 
     failed: str = ''
@@ -92,6 +106,7 @@ class Verdict:
     quality: float = 0.0
     unbalanced: float = math.nan
     load_residual: float = math.nan
+    margin: str = ''
 
     @property
     def passed(self) -> bool:
@@ -131,16 +146,20 @@ class GraspChecks:
         Reads ``body_clearance``, ``edge_margin``, ``edge_angle_deg``, ``min_quality``,
         ``perturbation_radius``, ``perturbation_samples`` and the ``disturbance_*`` and
         ``max_unbalanced`` fields.
-    alternatives : sequence of SurfaceNormals
+    alternatives : sequence of ShapeHypothesis
         The other kept hypotheses of a completed object's hidden side (the ``hypotheses``
-        check).
+        and ``hold on each hypothesis`` checks).
     mass : float
         The object's mass (kg), for the ``balance`` and ``loads`` checks.
+    inferred : ndarray of bool, shape (N,), optional
+        Which points of ``surface_normals`` are inferred (completed), not observed; None for
+        a complete scan.
     """
 
     def __init__(self, hand: BarrettHand, surface_normals: SurfaceNormals, centre,
                  friction: float, torque_scale: float, cone_edges: int, config,
-                 alternatives=(), mass: float = 0.5):
+                 alternatives=(), mass: float = 0.5, inferred=None):
+        self.inferred = None if inferred is None else np.asarray(inferred, dtype=bool)
         self.alternatives = list(alternatives)
         self.mass = float(mass)
         self.hand = hand
@@ -154,7 +173,7 @@ class GraspChecks:
                            if name not in FINGERTIP_LINKS and not name.endswith('_pad_link')]
         runs = (self._distal_contacts, self._body_clearance, self._table_clearance,
                 self._on_the_target, self._edges, self._force_closure, self._perturbation,
-                self._hypotheses, self._balance, self._loads)
+                self._hypotheses, self._balance, self._loads, self._hold_on_each_hypothesis)
         self.checks = [Check(name, run) for name, run in zip(CHECKS, runs)]
 
     def verdict(self, contacts, outward) -> Verdict:
@@ -168,7 +187,8 @@ class GraspChecks:
             if why:
                 return Verdict(check.name, f'{check.name}: {why}', measures.quality,
                                measures.unbalanced, measures.load_residual)
-        return Verdict('', '', measures.quality, measures.unbalanced, measures.load_residual)
+        return Verdict('', '', measures.quality, measures.unbalanced, measures.load_residual,
+                       self.margin(contacts, outward, measures))
 
     # -- the checks, in the order of CHECKS -------------------------------------------------
     def _distal_contacts(self, contacts, outward, measures) -> str:
@@ -226,12 +246,11 @@ class GraspChecks:
 
     def _hypotheses(self, contacts, outward, measures) -> str:
         for number, alternative in enumerate(self.alternatives, start=2):
-            distance = alternative.distance(contacts)
-            if np.any(distance > HYPOTHESIS_REACH):
+            moved = alternative.moved(contacts)
+            if np.any(moved.distance > HYPOTHESIS_REACH):
                 return (f'a contact has no surface within {HYPOTHESIS_REACH * 1000:g} mm if '
                         f'the hidden side is as completion hypothesis {number} says')
-            moved = alternative.points[alternative.nearest(contacts)]
-            other = l1_quality(moved, -alternative(moved), self.centre, self.friction,
+            other = l1_quality(moved.points, -moved.outward, self.centre, self.friction,
                                self.torque_scale, self.cone_edges)
             if not other > self.config.min_quality:
                 return (f'not force closure (Q = {other:.3g}) if the hidden side is as '
@@ -240,36 +259,72 @@ class GraspChecks:
 
     def _balance(self, contacts, outward, measures) -> str:
         """Also measures the loads' resistance, so a verdict reports both once either ran."""
-        config = self.config
-        joints = self.hand.joint_positions()
-        position, quat = self.hand.pose()
-        weight = self.mass * GRAVITY
-        balance = barrett_equilibrium(contacts, outward, joints, position, quat, self.centre,
-                                      self.friction, cone_edges=self.cone_edges,
-                                      torque_scale=self.torque_scale)
-        limits = {name: config.disturbance_torque_factor * torque
-                  for name, torque in BH8_282_STALL_TORQUES.items()}
-        measures.resistance = barrett_disturbance_resistance(
-            contacts, outward, joints, position, quat, self.centre, self.friction, self.mass,
-            friction_share=config.disturbance_friction, joint_limits=limits,
-            acceleration=config.disturbance_load * GRAVITY,
-            cone_edges=self.cone_edges, torque_scale=self.torque_scale,
-            tolerance=config.disturbance_tolerance)
-        measures.unbalanced = float(balance.unbalanced_share(weight))
+        unbalanced, measures.resistance = self.hold(contacts, outward, self.centre, self.mass)
+        measures.unbalanced = unbalanced
         measures.load_residual = float(np.max(measures.resistance.residual))
-        if measures.unbalanced <= config.max_unbalanced:
-            return ''
-        return (f'the closing torques leave {measures.unbalanced:.2g} times its weight '
-                f'unbalanced (at most {config.max_unbalanced:g})')
+        return self._unbalanced_reason(unbalanced)
 
     def _loads(self, contacts, outward, measures) -> str:
-        config, resistance = self.config, measures.resistance
+        return self._unresisted_reason(measures.resistance)
+
+    def _hold_on_each_hypothesis(self, contacts, outward, measures) -> str:
+        for number, alternative in enumerate(self.alternatives, start=2):
+            moved = alternative.moved(contacts)
+            unbalanced, resistance = self.hold(moved.points, moved.outward, alternative.centre,
+                                               alternative.mass)
+            why = self._unbalanced_reason(unbalanced) or self._unresisted_reason(resistance)
+            if why:
+                return (f'{why}, if the hidden side is as completion hypothesis {number} '
+                        f'({alternative.kind}) says')
+        return ''
+
+    def margin(self, contacts, outward, measures) -> str:
+        """Why a grasp that passed the checks is under the margin of a grasp with a contact
+        on inferred surface, Q above ``inferred_min_quality`` ('' when within it, or when no
+        contact is inferred)."""
+        if self.inferred is None or not np.any(
+                self.inferred[self.surface_normals.nearest(contacts)]):
+            return ''
+        if measures.quality > self.config.inferred_min_quality:
+            return ''
+        return (f'Q = {measures.quality:.3g}, not above {self.config.inferred_min_quality:g}, '
+                'with a contact on inferred surface')
+
+    def _unbalanced_reason(self, unbalanced: float) -> str:
+        if unbalanced <= self.config.max_unbalanced:
+            return ''
+        return (f'the closing torques leave {unbalanced:.2g} times its weight '
+                f'unbalanced (at most {self.config.max_unbalanced:g})')
+
+    def _unresisted_reason(self, resistance) -> str:
+        config = self.config
         if resistance.all_resisted:
             return ''
         return (f'it does not resist {config.disturbance_load:g} times its weight along '
                 f'{", ".join(resistance.failed)} (cones at {config.disturbance_friction:g} mu)')
 
     # -- parts the checks share, and tests use ----------------------------------------------
+    def hold(self, contacts, outward, centre, mass: float):
+        """Check (h) on contacts (3, 3) with outward normals (3, 3), a centre of mass (3,)
+        and a mass (kg), the hand as it is: the squeeze's imbalance in weights, and the
+        loads' :class:`~fingertip_grasp_ros.core.grasp.disturbance.DisturbanceResistance`
+        (a load of ``disturbance_load`` weights along each axis)."""
+        config = self.config
+        joints = self.hand.joint_positions()
+        position, quat = self.hand.pose()
+        balance = barrett_equilibrium(contacts, outward, joints, position, quat, centre,
+                                      self.friction, cone_edges=self.cone_edges,
+                                      torque_scale=self.torque_scale)
+        limits = {name: config.disturbance_torque_factor * torque
+                  for name, torque in BH8_282_STALL_TORQUES.items()}
+        resistance = barrett_disturbance_resistance(
+            contacts, outward, joints, position, quat, centre, self.friction, mass,
+            friction_share=config.disturbance_friction, joint_limits=limits,
+            acceleration=config.disturbance_load * GRAVITY,
+            cone_edges=self.cone_edges, torque_scale=self.torque_scale,
+            tolerance=config.disturbance_tolerance)
+        return float(balance.unbalanced_share(mass * GRAVITY)), resistance
+
     def touching_body_links(self) -> list[str]:
         """Links other than the distal ones within ``body_clearance``, sorted."""
         return sorted({c.link for c in self.hand.object_contacts(

@@ -43,6 +43,12 @@ class RealizationConfig:
     min_quality : float
         Q the realised contacts must exceed to count as stable; a small margin above 0 so a
         grasp does not pass on rounding. Range [0, 1].
+    inferred_min_quality : float
+        The margin of a grasp with a contact on inferred (completed) surface, where the shape
+        is a guess: its Q above this. A grasp under it is answered only when the rounds find
+        none within it. On segmented single views (up given, r1) 11 of 16 grasps that
+        dropped in the hold test had Q under 0.02, and 5 of 29 that held
+        (docs/results.md). Range [0, 1].
     body_clearance : float
         In the final check, the palm, knuckles and proximal links must stay this far from the
         object. Range [0, 0.05] m.
@@ -125,6 +131,9 @@ class RealizationConfig:
     candidate_samples: int = tunable(16, 1, 1000,
                                      doc='reachability samples tried when aligning the hand')
     min_quality: float = tunable(1e-3, 0, 1, doc='Q the realised contacts must exceed')
+    inferred_min_quality: float = tunable(0.02, 0, 1,
+                                          doc='Q a grasp with a contact on inferred surface'
+                                              ' is preferred to exceed')
     body_clearance: float = tunable(1e-3, 0, 0.05, unit='m',
                                     doc='distance palm, knuckles and proximal links must keep '
                                         'from the object')

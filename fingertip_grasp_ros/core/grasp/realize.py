@@ -85,6 +85,10 @@ class Realization:
     load_residual : float
         The loads check: the largest share of a weight-sized load left unresisted (NaN
         likewise).
+    margin : str
+        Why a grasp with a contact on inferred surface is under the margin such a grasp is
+        wanted to have ('' when within it; :meth:`~fingertip_grasp_ros.core.grasp.checks.
+        GraspChecks.margin`).
     """
 
     success: bool
@@ -99,6 +103,7 @@ class Realization:
     preshape_positions: np.ndarray
     unbalanced: float = float('nan')
     load_residual: float = float('nan')
+    margin: str = ''
 
 
 class Start(NamedTuple):
@@ -134,7 +139,7 @@ class Realizer:
     friction, torque_scale, cone_edges
         As for :func:`~fingertip_grasp_ros.core.grasp.quality.l1_quality`.
     config : RealizationConfig
-    alternatives : sequence of SurfaceNormals
+    alternatives : sequence of ShapeHypothesis
         Other hypotheses of a completed object's hidden side a grasp must hold on too.
     stop : StopCheck, optional
         Checked before each closing.
@@ -143,6 +148,9 @@ class Realizer:
     approach : ApproachConstraint, optional
         Where the hand may come from: only hands inside it start, and a grasp whose final
         hand is outside it fails, naming it.
+    inferred : ndarray of bool, shape (N,), optional
+        Which points of ``surface_normals`` are inferred, not observed (None: a complete
+        scan).
     """
 
     def __init__(self, hand: BarrettHand, manifold: ReachabilityManifold,
@@ -150,7 +158,7 @@ class Realizer:
                  friction: float, torque_scale: float, cone_edges: int,
                  config: RealizationConfig = RealizationConfig(), alternatives=(),
                  stop: StopCheck | None = None, mass: float = 0.5,
-                 approach: ApproachConstraint | None = None):
+                 approach: ApproachConstraint | None = None, inferred=None):
         self.stop = stop
         self.approach = approach if approach is not None and approach.active else None
         self.hand = hand
@@ -158,7 +166,7 @@ class Realizer:
         self.config = config
         self.descent = PadDescent(PadKinematics(hand.urdf_path), surface_normals, config)
         self.checks = GraspChecks(hand, surface_normals, centre, friction, torque_scale,
-                                  cone_edges, config, alternatives, mass)
+                                  cone_edges, config, alternatives, mass, inferred)
         self.surface_normals = surface_normals
         self._palm_links = [name for name in self.checks.body_links
                             if 'proximal' not in name]
@@ -344,4 +352,5 @@ class Realizer:
                            quat_xyzw=rotation.as_quat(), contacts=realised,
                            contact_normals=outward, quality=verdict.quality,
                            contact_error=error, preshape_positions=preshape,
-                           unbalanced=verdict.unbalanced, load_residual=verdict.load_residual)
+                           unbalanced=verdict.unbalanced, load_residual=verdict.load_residual,
+                           margin=verdict.margin)
