@@ -60,3 +60,26 @@ def test_bad_layouts_are_refused():
         clutter_layout(['mug', 'duck'], np.random.default_rng(0), min_gap=0.2, max_gap=0.1)
     with pytest.raises(ValueError, match='at least one'):
         clutter_layout([], np.random.default_rng(0))
+
+
+def test_the_judge_finds_a_hand_in_a_neighbour_and_none_beside_a_far_one(stored_grasps):
+    """A stored grasp of the milk box on the table: a small box far away leaves it stable and
+    untouched; the same box where the palm is counts as touched and hit, about as deep as the
+    box reaches into the palm."""
+    from fingertip_grasp_ros.core.geometry.mesh import make_box
+    from fingertip_grasp_ros.sim.clutter_judge import ClutterJudge
+    from fingertip_grasp_ros.sim.objects import load_object
+    from fingertip_grasp_ros.sim.tabletop import TabletopScene
+    grasp, = stored_grasps['milk_box_on_table']
+    box = TabletopScene(load_object('milk_box')).mesh
+    verdicts = {}
+    for name, centre in (('far', grasp.position + [0.5, 0.5, 0.0]), ('palm', grasp.position)):
+        other = make_box((0.03, 0.03, 0.03)).transformed(translation=centre)
+        with ClutterJudge([box, other]) as judge:
+            verdicts[name] = judge.judge(0, grasp.joint_positions, grasp.position,
+                                         grasp.quat_xyzw,
+                                         preshape_positions=grasp.preshape_positions)
+    far, palm = verdicts['far'], verdicts['palm']
+    assert far.stable and not far.wrong_object_touched and not far.neighbour_hit
+    assert palm.touched == (1,) and palm.hit == (1,) and 0.005 < palm.hit_depth < 0.05
+    assert 'palm_link' in palm.execution.other_links
