@@ -118,7 +118,7 @@ def test_every_setting_preparation_reads_is_in_its_key(manifold, mug_view):
 
 
 def test_one_seed_on_one_cloud_gives_one_plan(manifold, milk_box_cloud):
-    config = PlannerConfig(max_rounds=3)
+    config = PlannerConfig(max_rounds=3, time_budget=3600)  # rounds, not the clock, end it
     with GraspPlanner(config, manifold=manifold) as planner:
         first = planner.plan(milk_box_cloud, seed=7)
         again = planner.plan(milk_box_cloud, seed=7)
