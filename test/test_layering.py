@@ -15,7 +15,7 @@ PACKAGE = 'fingertip_grasp_ros'
 PACKAGE_DIR = pathlib.Path(__file__).resolve().parents[1] / PACKAGE
 
 #: Modules of core that every layer may import; they import nothing of the package.
-FOUNDATIONS = {'tunables', 'stopping', 'cache_dir', 'second_core'}
+FOUNDATIONS = {'tunables', 'stopping', 'cache_dir', 'second_core', 'worker_process'}
 
 #: What each room may import, besides itself.
 ALLOWED = {

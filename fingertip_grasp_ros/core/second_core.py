@@ -3,8 +3,10 @@ a stage beside the planning thread.
 
 open3d's ball pivoting and pybullet hold the GIL while they work, so a thread would wait for
 the planning thread instead of running beside it; a process does not. The process is started
-on first use (or by :func:`warm`, before a plan's clock starts) from a fresh interpreter
-(``spawn``: safe beside a ROS node's threads) and kept for the life of the calling process,
+on first use (or by :func:`warm`, before a plan's clock starts) as a fresh interpreter that
+does not import the caller's main module (:mod:`~fingertip_grasp_ros.core.worker_process`:
+a script needs no main guard, and no lock of a ROS node's threads is inherited) and kept for
+the life of the calling process,
 shared by every planner in it. It ignores Ctrl-C (its parent handles that) and ends with its
 parent. A process that may have no children (a daemonic pool worker, such as those of
 ``evaluate --jobs N``, which keep every core busy already) runs its stages itself.
@@ -20,31 +22,18 @@ import importlib
 import logging
 import multiprocessing
 import os
-import signal
 import threading
 import time
-from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
+
+from fingertip_grasp_ros.core.worker_process import WorkerProcess
 
 _log = logging.getLogger(__name__)
 
 _lock = threading.Lock()
-_pool: ProcessPoolExecutor | None = None
+_pool: WorkerProcess | None = None
 #: (pool, modules) of each :func:`warm` done.
 _warmed: set = set()
-
-#: prctl's option that sends a signal to this process when its parent ends (linux/prctl.h).
-_PR_SET_PDEATHSIG = 1
-
-
-def _worker_started() -> None:
-    """In the worker: leave Ctrl-C to the parent, and end when the parent ends."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        import ctypes
-        ctypes.CDLL(None).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
-    except (OSError, AttributeError):  # not Linux: the closed queue ends it instead
-        pass
 
 
 def _may_start() -> bool:
@@ -52,31 +41,36 @@ def _may_start() -> bool:
     return not multiprocessing.current_process().daemon
 
 
-def _pool_now() -> ProcessPoolExecutor:
+def _pool_now() -> WorkerProcess:
     global _pool
     with _lock:
         if _pool is None:
-            _pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context('spawn'),
-                                        initializer=_worker_started)
-            _start_from_keeper(_pool)
+            _pool = _start_from_keeper()
         return _pool
 
 
-def _start_from_keeper(pool: ProcessPoolExecutor) -> None:
+def _start_from_keeper() -> WorkerProcess:
     """Start the worker from a thread that lives as long as this process: the kernel's
     parent-death signal follows the thread that started a child, so a worker started by a
     short-lived thread would be ended with it."""
     started = threading.Event()
+    worker: list = []
 
     def keep():
-        pool.submit(os.getpid)  # spawns the worker from this thread
+        try:
+            worker.append(WorkerProcess())
+        except OSError as error:  # no process to be had: the stages run in the caller
+            worker.append(error)
         started.set()
         threading.Event().wait()
     threading.Thread(target=keep, name='second-core', daemon=True).start()
     started.wait()
+    if isinstance(worker[0], OSError):
+        raise BrokenProcessPool(f'the second-core worker could not start: {worker[0]}')
+    return worker[0]
 
 
-def _forget(pool: ProcessPoolExecutor) -> None:
+def _forget(pool: WorkerProcess) -> None:
     """Drop a broken pool (the next stage starts a new worker)."""
     global _pool
     with _lock:
@@ -104,7 +98,11 @@ def warm(*modules: str) -> None:
     has done so already)."""
     if not _may_start():
         return
-    pool = _pool_now()
+    try:
+        pool = _pool_now()
+    except BrokenProcessPool as error:
+        _log.warning('%s; its stages run in the planning thread', error)
+        return
     if (pool, modules) in _warmed:
         return
     try:
@@ -147,7 +145,11 @@ class Pending:
         :meth:`result`; run here in a process that may not start the worker."""
         if not _may_start():
             return cls.now(function, *args)
-        pool = _pool_now()
+        try:
+            pool = _pool_now()
+        except BrokenProcessPool as error:
+            _log.warning('%s; the stage runs here', error)
+            return cls.now(function, *args)
         try:
             return cls(function, args, pool.submit(_timed_call, function, args), pool)
         except (BrokenProcessPool, RuntimeError):

@@ -93,3 +93,51 @@ def test_the_worker_outlives_the_thread_that_first_used_it():
                          check=True)
     first, later, caller = run.stdout.split()
     assert first == later != caller  # the same worker, still there
+
+
+def test_a_script_without_a_main_guard_plans_on_the_second_core(tmp_path):
+    # The README's example as a script: its top level must run once, not again in the worker.
+    script = tmp_path / 'unguarded.py'
+    script.write_text(textwrap.dedent('''
+        import os
+        import numpy as np
+        from fingertip_grasp_ros import GraspPlanner, PlannerConfig
+        from fingertip_grasp_ros.sim.objects import load_object
+        from fingertip_grasp_ros.sim.tabletop import TabletopScene
+        print('top level', os.getpid(), flush=True)
+        frame = TabletopScene(load_object('mug')).view(rng=np.random.default_rng(0))
+        config = PlannerConfig(parallel_stages='on', max_rounds=2, time_budget=3600)
+        cloud = frame.view.optical_cloud()
+        with GraspPlanner(config) as planner:
+            result = planner.plan(cloud, seed=0)
+            made_in = planner.prepare(cloud)[0].surface_job.pid
+        print('surface made elsewhere', made_in != os.getpid(), result.success)
+        '''))
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert run.stdout.count('top level') == 1, run.stdout
+    assert 'surface made elsewhere True True' in run.stdout, run.stdout
+    assert 'freeze_support' not in run.stderr and 'Traceback' not in run.stderr, run.stderr
+
+
+def test_the_worker_reports_what_it_cannot_send_and_survives_it():
+    from fingertip_grasp_ros.core.worker_process import WorkerProcess
+    worker = WorkerProcess()
+    try:
+        with pytest.raises(RuntimeError, match='could not send back'):
+            worker.submit(threading_lock).result(timeout=60)
+        assert worker.submit(os.getpid).result(timeout=60) == worker.pid  # still serving
+        unpicklable = worker.submit(os.getpid, lambda: None)  # refused here, not sent
+        with pytest.raises(Exception, match='pickle|lambda'):
+            unpicklable.result(timeout=60)
+    finally:
+        worker.shutdown(wait=True)
+    from concurrent.futures.process import BrokenProcessPool
+    with pytest.raises(BrokenProcessPool):
+        worker.submit(os.getpid)
+
+
+def threading_lock():
+    import threading
+    return threading.Lock()
