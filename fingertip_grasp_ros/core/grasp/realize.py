@@ -17,9 +17,10 @@ a sample touches with and its normal:
    pre-shape, which a robot (and the evaluation) approaches in and closes from.
 4. *Checks* (:mod:`~fingertip_grasp_ros.core.grasp.checks`, in the order of its ``CHECKS``):
    distal contacts, body and table clearance, on the target, edges, force closure,
-   perturbation, hypotheses, balance and loads; the first that fails names the reason. A
-   hypothesis whose reachability residual exceeds ``max_residual`` is refused before any of
-   this.
+   perturbation, hypotheses, balance, loads and hold on each hypothesis; the first that
+   fails names the reason, and a grasp that passes says whether it is under the margin of
+   one on inferred surface (``Realization.margin``). A hypothesis whose reachability
+   residual exceeds ``max_residual`` is refused before any of this.
 5. *Contact correction* (the paper's contact-position optimisation, with the closing inside
    the loop). When the checks fail with all three fingers touching, the descent aims each pad
    past its contact by the error of the closing (C* - C+, summed over corrections) and the
