@@ -9,7 +9,7 @@ down, 1 mm noise, holes), rendered at each resolution, packed as the organised P
 camera driver publishes and decoded. Times are this process's CPU seconds
 (``time.process_time``), not wall clock, so that a loaded machine changes them little; a stage
 is the CPU time from its start (the plan's progress callback) to the next one's. With
-``parallel_stages`` on, the collision surface is made in the second core's worker process:
+``parallel_stages`` 'parallel', the collision surface is made in the second core's worker process:
 the CPU seconds of that process meanwhile are added to the total (``surface_worker``), and the
 wall time of each frame is printed beside it. The frame's cost without the search's rounds (``preparation``: the total
 less ``search`` and ``realization``) is given apart: the rounds vary with what the search

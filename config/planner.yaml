@@ -13,8 +13,8 @@
     surface_spacing: 0.003
     # largest quadric error (area-weighted squared distance) an edge collapse of the collision surface may add (0: no simplification); a number in [0, 1e-08] m^4
     surface_decimation: 1.0e-11
-    # collision surface built in a worker process on the second core beside the fingertip space and the first search (off: all in the planning thread; the same grasps); one of 'on', 'off'
-    parallel_stages: 'on'
+    # collision surface built in a worker process on the second core beside the fingertip space and the first search (serial: all in the planning thread; the same grasps); one of 'parallel', 'serial'
+    parallel_stages: 'parallel'
     # an organised depth frame's ranges smoothed by a bilateral filter, or not (none); one of 'bilateral', 'none'
     depth_smoothing: 'bilateral'
     # depth noise the smoothing aims to leave; quieter frames are not smoothed; a number in (0, 0.01] m

@@ -87,7 +87,7 @@ class GraspPlanner:
         if self._manifold is None:
             self._manifold = load_or_build_manifold(self.config.reachability_config(),
                                                     self.urdf_path, progress=progress)
-        if self.config.parallel_stages == 'on':
+        if self.config.parallel_stages == 'parallel':
             warm('fingertip_grasp_ros.core.geometry.surface', 'open3d')  # once a process
         return self._manifold
 

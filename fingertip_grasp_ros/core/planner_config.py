@@ -50,10 +50,11 @@ class PreparationConfig:
         triangles make pybullet's closest-point queries, and so realisation, cheaper; 0 keeps
         every pivoted triangle.
     parallel_stages : str
-        'on': the collision surface is built on the machine's second core (a worker process,
-        :mod:`~fingertip_grasp_ros.core.second_core`) while the fingertip space, the
-        hierarchy and the first search run; 'off': every stage in the planning thread. The
-        plans are the same either way.
+        'parallel': the collision surface is built on the machine's second core (a worker
+        process, :mod:`~fingertip_grasp_ros.core.second_core`) while the fingertip space,
+        the hierarchy and the first search run; 'serial': every stage in the planning
+        thread. The plans are the same either way. (Not on/off: YAML, and so a ROS
+        parameter given on the command line, reads those as booleans.)
     """
 
     fingertip_radius: float = tunable(
@@ -72,9 +73,9 @@ class PreparationConfig:
         doc='largest quadric error (area-weighted squared distance) an edge collapse of the '
             'collision surface may add (0: no simplification)')
     parallel_stages: str = choice(
-        'on', ('on', 'off'),
+        'parallel', ('parallel', 'serial'),
         doc='collision surface built in a worker process on the second core beside the '
-            'fingertip space and the first search (off: all in the planning thread; the '
+            'fingertip space and the first search (serial: all in the planning thread; the '
             'same grasps)')
 
     def __post_init__(self):

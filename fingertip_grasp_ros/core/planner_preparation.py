@@ -2,7 +2,7 @@
 collision surface (:func:`prepare_cloud`), and the key the planner caches it under.
 
 The collision surface needs only the completed object, and only realisation needs it: with
-``parallel_stages`` on it is built on the second core (:mod:`~fingertip_grasp_ros.core.
+``parallel_stages`` 'parallel' it is built on the second core (:mod:`~fingertip_grasp_ros.core.
 second_core`) from the moment the completion is known, while this thread goes on with the
 fingertip space, the hierarchy and the first search; :attr:`PreparedCloud.surface` waits for
 it where it is first read.
@@ -200,7 +200,7 @@ def prepare_cloud(cloud: PointCloud, settings: PreparationSettings, key: str,
         collision = _with_obstacles(working, scene, config.fingertip_radius)
         surface_args = (reconstruct_surface, collision, config.surface_spacing,
                         config.surface_decimation)
-        beside = Pending.beside(*surface_args) if config.parallel_stages == 'on' else None
+        beside = Pending.beside(*surface_args) if config.parallel_stages == 'parallel' else None
     with timed(times, 'fingertip_space', announce):
         space = build_fingertip_space(working, config.fingertip_radius,
                                       settings.fingertip_space)

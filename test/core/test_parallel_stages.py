@@ -39,8 +39,8 @@ def untimed(reason: str) -> str:
 
 
 def test_parallel_stages_give_the_same_grasp_as_serial_ones(frames):
-    serial, serial_pid = plans(frames, 'off')
-    parallel, parallel_pid = plans(frames, 'on')
+    serial, serial_pid = plans(frames, 'serial')
+    parallel, parallel_pid = plans(frames, 'parallel')
     assert serial_pid == [os.getpid()]
     assert parallel_pid[0] != os.getpid()  # the surface was made in the worker process
     assert any(result.success for result in serial)
@@ -106,7 +106,7 @@ def test_a_script_without_a_main_guard_plans_on_the_second_core(tmp_path):
         from fingertip_grasp_ros.sim.tabletop import TabletopScene
         print('top level', os.getpid(), flush=True)
         frame = TabletopScene(load_object('mug')).view(rng=np.random.default_rng(0))
-        config = PlannerConfig(parallel_stages='on', max_rounds=2, time_budget=3600)
+        config = PlannerConfig(parallel_stages='parallel', max_rounds=2, time_budget=3600)
         cloud = frame.view.optical_cloud()
         with GraspPlanner(config) as planner:
             result = planner.plan(cloud, seed=0)
