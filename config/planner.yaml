@@ -131,6 +131,8 @@
     tip_reach: 0.003
     # restarts of Algorithm 1 before giving up; an integer in [1, 10000]
     max_rounds: 20
+    # rounds searched on for a grasp within the inferred-surface margin once one under it is found; an integer in [0, 10000]
+    margin_rounds: 3
     # seconds of restarts before giving up; a number in (0, 3600] s
     time_budget: 10.0
     # k best distinct grasps published on grasp/candidates; an integer in [1, 100]

@@ -34,6 +34,7 @@ from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
 from fingertip_grasp_ros.core.hand.reachability import load_or_build_manifold
 from fingertip_grasp_ros.core.perception.target import ObjectTarget
 from fingertip_grasp_ros.core.planner_config import PlannerConfig
+from fingertip_grasp_ros.core.planner_failure import failure_reason, unseen_side
 from fingertip_grasp_ros.core.planner_preparation import (
     PreparationSettings, PreparedCloud, cloud_digest, prepare_cloud, preparation_key, timed)
 from fingertip_grasp_ros.core.planner_results import PREPARATION_STAGES, Grasp, PlanResult
@@ -269,8 +270,8 @@ class GraspPlanner:
             result.reason = ''
             result.trace = found[ranked[0]][1]
         elif not result.reason:
-            result.unseen_side, result.next_viewpoint = _unseen_side(prepared)
-            result.reason = _failure_reason(result, time.perf_counter() - started)
+            result.unseen_side, result.next_viewpoint = unseen_side(prepared)
+            result.reason = failure_reason(result, time.perf_counter() - started)
             if approach is not None and approach.active:
                 result.reason += f'; every grasp had to be within {approach.describe()}'
         if not result.success and scene.warnings:
@@ -312,12 +313,12 @@ class GraspPlanner:
         or a stop; each failed round's reason, the rounds and the stage times go to
         ``result``; ``make_realizer()`` gives the Realizer at the first realisation. Returns
         ``{sorted cells: (Grasp, trace, margin)}``; a grasp under the margin (``margin`` not
-        '') does not count towards ``grasp_count``."""
+        '') counts towards ``grasp_count`` only ``margin_rounds`` rounds after the first."""
         config = self.config
         realizer = None
         observed = prepared.cloud.observed_mask
         result.times['search'] = result.times['realization'] = 0.0
-        found, tried = {}, set()
+        found, tried, under_since = {}, set(), None
 
         def starting(stage):  # rounds completed so far: this one is not
             if progress is not None:
@@ -376,8 +377,11 @@ class GraspPlanner:
                         realised.contacts)],
                     unbalanced=realised.unbalanced, load_residual=realised.load_residual,
                     mass=mass), outcome.trace, realised.margin)
-            # one under the margin (Realization.margin) is kept, but the rounds go on
-            if sum(not margin for _, _, margin in found.values()) >= config.grasp_count:
+                under_since = under_since or (result.rounds if realised.margin else None)
+            # one under the margin (Realization.margin) is kept, and the rounds go on a while
+            counted = under_since and result.rounds - under_since >= config.margin_rounds
+            if sum(counted or not margin for _, _, margin in found.values()) \
+                    >= config.grasp_count:
                 break
         return found
 
@@ -418,33 +422,3 @@ def seeded_generator(seed: int, digest: str) -> np.random.Generator:
         raise ValueError(f'seed must be a non-negative integer, got {seed!r}')
     return np.random.default_rng([int(seed)] + [int(digest[i:i + 8], 16)
                                                 for i in range(0, len(digest), 8)])
-
-
-def _failure_reason(result: PlanResult, seconds: float) -> str:
-    """Why no round gave a grasp: the rounds, the last round's reason and, for one view on a
-    table, which side was not seen and where a camera would see it."""
-    last = result.round_reasons[-1] if result.round_reasons else 'no round ran'
-    reason = f'no stable grasp in {result.rounds} rounds ({seconds:.1f} s); last: {last}'
-    if result.unseen_side is not None:
-        a, b = result.unseen_side, result.next_viewpoint
-        reason += (f'. From this view: the object\'s far side, facing ({a[0]:.2f}, '
-                   f'{a[1]:.2f}, {a[2]:.2f}) in "{result.frame_id}", was not seen; a camera '
-                   f'near ({b[0]:.2f}, {b[1]:.2f}, {b[2]:.2f}) would see it')
-    return reason
-
-
-def _unseen_side(prepared: PreparedCloud):
-    """For one view of an object on a support plane: the horizontal direction its unseen
-    side faces (unit, away from the camera) and where a camera would see it (the viewpoint
-    turned 180 degrees about the plane's normal through the object's centre); else None,
-    None."""
-    plane, cloud = prepared.scene.plane, prepared.cloud
-    if plane is None or cloud is None or cloud.viewpoint is None:
-        return None, None
-    centre = cloud.points[cloud.observed_mask].mean(axis=0)
-    offset = cloud.viewpoint - centre
-    upward = (offset @ plane.normal) * plane.normal
-    across = offset - upward
-    if np.linalg.norm(across) < 1e-6:
-        return None, None  # looking straight down: no side is hidden
-    return -across / np.linalg.norm(across), centre - across + upward

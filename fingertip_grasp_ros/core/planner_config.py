@@ -91,6 +91,10 @@ class RoundsConfig:
     ----------
     max_rounds : int
         Rounds (Algorithm 1 + realisation) before giving up.
+    margin_rounds : int
+        Once a grasp under the inferred-surface margin (``inferred_min_quality``) is found,
+        at most this many more rounds look for one within it before the grasps under it
+        count towards ``grasp_count``: a bounded price for a one-view grasp that holds.
     time_budget : float
         Seconds before giving up (checked between rounds).
     grasp_count : int
@@ -98,6 +102,9 @@ class RoundsConfig:
     """
 
     max_rounds: int = tunable(20, 1, 10000, doc='restarts of Algorithm 1 before giving up')
+    margin_rounds: int = tunable(3, 0, 10000,
+                                 doc='rounds searched on for a grasp within the inferred-surface '
+                                     'margin once one under it is found')
     time_budget: float = tunable(10.0, 0, 3600, low_open=True, unit='s',
                                  doc='seconds of restarts before giving up')
     grasp_count: int = tunable(1, 1, 100,

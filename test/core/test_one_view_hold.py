@@ -4,7 +4,8 @@ different kinds, every grasp the planner answers passes check (h) (the squeeze b
 a weight along each axis) under every kept completion hypothesis, with the contacts taken to
 that hypothesis's surface and the centre of mass and mass it implies; and a grasp with a
 contact on inferred surface is under the margin (Q above ``inferred_min_quality``) only when
-the planner searched on for one within it until its rounds or its time ran out."""
+the planner searched on for one within it for ``margin_rounds`` rounds, or until its rounds
+or its time ran out."""
 from dataclasses import replace
 
 import numpy as np
@@ -73,7 +74,9 @@ def test_every_one_view_grasp_holds_under_every_kept_hypothesis(name, alternativ
                 assert hold.axis_loads_resisted(), seed
                 within = (np.all(grasp.contact_observed)
                           or grasp.quality > config.inferred_min_quality)
-                searched_on = (result.rounds == config.max_rounds
+                # at least margin_rounds rounds after the first (which found one under it)
+                searched_on = (result.rounds > config.margin_rounds
+                               or result.rounds == config.max_rounds
                                or result.times['total'] >= config.time_budget)
                 assert within or searched_on, (seed, grasp.quality, result.rounds)
     # the property must have been put to the test: some seed found a grasp
