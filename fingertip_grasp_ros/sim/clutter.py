@@ -87,11 +87,13 @@ class ClutterLayout:
         """The objects other than ``index``."""
         return [o for k, o in enumerate(self.objects) if k != index]
 
+    def nearest_gaps(self) -> list:
+        """Each object's gap (m) to its nearest neighbour; empty for a single object."""
+        return [] if len(self.objects) < 2 else [float(g) for g in self.gaps().min(axis=1)]
+
     def to_dict(self) -> dict:
-        gaps = self.gaps()
         return {'objects': [o.to_dict() for o in self.objects],
-                'nearest_gaps': [float(g) for g in gaps.min(axis=1)]} if len(gaps) > 1 else {
-            'objects': [o.to_dict() for o in self.objects], 'nearest_gaps': []}
+                'nearest_gaps': self.nearest_gaps()}
 
 
 def footprint_gap(a, b) -> float:

@@ -96,7 +96,7 @@ def run_layout(task: ClutterTask) -> list[dict]:
     scene = ClutterScene(layout)
     view = scene.view(noise_std=task.noise, rng=np.random.default_rng([task.seed, task.run, 1]))
     rotation, origin = view.camera_pose
-    nearest_gaps = layout.to_dict()['nearest_gaps']
+    nearest_gaps = layout.nearest_gaps()
     records = []
     with ClutterJudge([o.mesh for o in layout.objects]) as judge:
         for index, placed in enumerate(layout.objects):
