@@ -322,7 +322,7 @@ class GraspPlanner:
 
         def starting(stage):  # rounds completed so far: this one is not
             if progress is not None:
-                best = max((grasp.quality for grasp, _ in found.values()),
+                best = max((grasp.quality for grasp, *_ in found.values()),
                            default=float('nan'))
                 progress(stage, result.rounds - 1, best)
         while True:
