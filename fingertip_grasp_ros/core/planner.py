@@ -238,7 +238,10 @@ class GraspPlanner:
         mass = config.object_mass or hull_mass(prepared.cloud.points)
 
         def realizer():  # at the first realisation: the surface may still be in the making
-            self._load_collision_object(prepared, result.times, progress)
+            try:
+                self._load_collision_object(prepared, result.times, progress)
+            except ValueError as error:  # no surface: only this is the cloud's fault
+                raise _NoSurface(error) from error
             return Realizer(self.hand, self.manifold, prepared.surface_normals,
                             hierarchy.space.centroid, config.friction, objective.torque_scale,
                             config.cone_edges, config.stage(RealizationConfig), alternatives,
@@ -249,10 +252,14 @@ class GraspPlanner:
         try:
             found = self._run_rounds(result, prepared, objective, realizer, rng, stop,
                                      budget_end, mass, progress)
-            if not found:
-                prepared.surface  # noqa: B018  (a surface that cannot be made says so)
-        except ValueError as error:  # the collision surface, made on the second core
-            return _cannot_use(PlanResult(False, '', frame_id=cloud.frame_id), error, started)
+            if not found and prepared.surface_job is not None:
+                try:
+                    prepared.surface  # noqa: B018  (a surface that cannot be made says so)
+                except ValueError as error:
+                    raise _NoSurface(error) from error
+        except _NoSurface as error:  # the collision surface, made on the second core
+            return _cannot_use(PlanResult(False, '', frame_id=cloud.frame_id),
+                               error.__cause__, started)
         job = prepared.surface_job
         if fresh and job is not None and job.done() and job.pid != os.getpid():
             result.times['surface_worker'] = job.seconds
@@ -406,6 +413,10 @@ def _execution_ready(grasp: Grasp, execution: ExecutionConfig, up) -> Grasp:
         grasp.preshape_positions, grasp.joint_positions, execution.trajectory_squeeze),
         palm_path=palm_path(grasp.position, grasp.quat_xyzw, up, PREGRASP_DISTANCE,
                             execution.lift_distance))
+
+
+class _NoSurface(Exception):
+    """No collision surface could be made of the object (its ValueError is the cause)."""
 
 
 def _cannot_use(result: PlanResult, error: ValueError, started: float) -> PlanResult:
