@@ -95,7 +95,11 @@ def _inputs(options: PlanOptions, settings: dict, cloud: PointCloud, stamp_ns: i
                                         f"frame '{cloud.frame_id}': {error}") from None
     if options.up is not None:
         up = moved(options.up.frame, "the request's up").rotation @ np.asarray(options.up.xyz)
-        cloud = replace(cloud, up=up / np.linalg.norm(up))
+        length = float(np.linalg.norm(up))
+        if not length > 1e-9:  # a vector too short to have a direction (or NaN)
+            raise Refusal(BAD_REQUEST, f"the request's up {tuple(options.up.xyz)} is too short "
+                                       f'to give a direction')
+        cloud = replace(cloud, up=up / length)
     target = None
     if options.target_point is not None:
         point = options.target_point
