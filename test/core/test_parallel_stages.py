@@ -111,7 +111,8 @@ def test_a_script_without_a_main_guard_plans_on_the_second_core(tmp_path):
         with GraspPlanner(config) as planner:
             result = planner.plan(cloud, seed=0)
             made_in = planner.prepare(cloud)[0].surface_job.pid
-        print('surface made elsewhere', made_in != os.getpid(), result.success)
+        # planned to the end (whether a grasp was found differs between CPUs)
+        print('surface made elsewhere', made_in != os.getpid(), result.rounds >= 1)
         '''))
     run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
                          timeout=600)
