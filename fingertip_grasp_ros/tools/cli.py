@@ -173,7 +173,7 @@ def _command_scan(args) -> int:
 
 
 def _command_evaluate(args) -> int:
-    from fingertip_grasp_ros.tools import backends, clutter_evaluation, evaluate
+    from fingertip_grasp_ros.tools import backends, clutter_evaluation, evaluate, jsonl_records
     from fingertip_grasp_ros.tools.progress import ProgressBar
 
     objects = [name.strip() for name in args.objects.split(',') if name.strip()]
@@ -203,9 +203,9 @@ def _command_evaluate(args) -> int:
     print(f'tables: {os.path.join(args.out, "results.md")}, '
           f'{os.path.join(args.out, "results.csv")}; runs: {os.path.join(args.out, "runs.jsonl")}')
     if args.execute == 'trajectory':
-        _print_paired(evaluate._read_records(os.path.join(args.out, 'runs.jsonl')), args.out)
+        _print_paired(jsonl_records.read_records(os.path.join(args.out, 'runs.jsonl')), args.out)
     if args.plot:
-        records = evaluate._read_records(os.path.join(args.out, 'runs.jsonl'))
+        records = jsonl_records.read_records(os.path.join(args.out, 'runs.jsonl'))
         evaluate.plot_tolerance(rows, os.path.join(args.out, 'tolerance.png'))
         for path in [os.path.join(args.out, 'tolerance.png')] + evaluate.render_examples(
                 records, args.out):

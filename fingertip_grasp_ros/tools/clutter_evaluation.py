@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fingertip_grasp_ros.tools.intervals import percent_with_interval, wilson_interval
+from fingertip_grasp_ros.tools.jsonl_records import drop_cut_line, read_records
 
 #: An object seen by fewer pixels than this has no target point a detector would give.
 MIN_SEEN = 30
@@ -149,18 +150,6 @@ def run_layout(task: ClutterTask) -> list[dict]:
     return records
 
 
-def _read(path: str) -> list[dict]:
-    records = []
-    if os.path.exists(path):
-        with open(path) as lines:
-            for line in lines:
-                try:
-                    records.append(json.loads(line))
-                except json.JSONDecodeError:  # a line cut by an interruption: run it again
-                    continue
-    return records
-
-
 def evaluate_clutter(pool, count: int, runs: int, out_dir: str, *, radius='r1', seed=0,
                      friction=0.5, max_rounds=20, time_budget=10.0, noise=0.001,
                      execute='joints', settings=(), backend=None,
@@ -182,7 +171,8 @@ def evaluate_clutter(pool, count: int, runs: int, out_dir: str, *, radius='r1', 
         raise ValueError(f'--execute is one of {", ".join(EXECUTE_MODES)}, got {execute!r}')
     os.makedirs(out_dir, exist_ok=True)
     path = os.path.join(out_dir, 'clutter.jsonl')
-    records = _read(path)
+    drop_cut_line(path)
+    records = read_records(path)
     asked = {'count': count, 'execute': execute}
     for record in records:
         if {k: record[k] for k in asked} != asked:
@@ -202,7 +192,7 @@ def evaluate_clutter(pool, count: int, runs: int, out_dir: str, *, radius='r1', 
             out.flush()
             finished += 1
             progress(finished, runs)
-    rows = summarise_clutter([r for r in _read(path) if r['run'] < runs])
+    rows = summarise_clutter([r for r in read_records(path) if r['run'] < runs])
     with open(os.path.join(out_dir, 'clutter.md'), 'w') as out:
         out.write(clutter_table(rows))
     return rows
@@ -280,7 +270,7 @@ def clutter_command(args, objects, radii, noise, settings, backend) -> int:
     if args.execute == 'trajectory':
         from fingertip_grasp_ros.tools.execution_comparison import (
             paired_holds, paired_table, write_paired_table)
-        records = _read(os.path.join(args.out, 'clutter.jsonl'))
+        records = read_records(os.path.join(args.out, 'clutter.jsonl'))
         print(paired_table(paired_holds(records)), end='')
         print(f'trajectory against joints: {write_paired_table(records, args.out)}')
     return 0

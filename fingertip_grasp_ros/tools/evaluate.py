@@ -28,6 +28,7 @@ import numpy as np
 from fingertip_grasp_ros.tools.engines import engines_of
 from fingertip_grasp_ros.tools.evaluation_tables import (  # noqa: F401 (their old home)
     COLUMNS, markdown_table, summarise, write_tables)
+from fingertip_grasp_ros.tools.jsonl_records import drop_cut_line, read_records
 
 METHODS = ('hfts', 'flat', 'random')
 TOLERANCE_SAMPLES = 100
@@ -188,29 +189,6 @@ def run_task(task: Task) -> dict:
     return record
 
 
-def _read_records(path: str) -> list[dict]:
-    records = []
-    if os.path.exists(path):
-        with open(path) as lines:
-            for line in lines:
-                try:
-                    records.append(json.loads(line))
-                except json.JSONDecodeError:  # a line cut by an interruption: run it again
-                    continue
-    return records
-
-
-def _drop_cut_line(path: str) -> None:
-    """Cut ``path`` back to its last whole line: a run killed while writing its record leaves
-    a line without its newline, and the next record appended to it would be lost with it."""
-    if not os.path.exists(path):
-        return
-    with open(path, 'rb+') as lines:
-        text = lines.read()
-        if text and not text.endswith(b'\n'):
-            lines.truncate(text.rfind(b'\n') + 1)
-
-
 def _run_all(tasks, backend, out, tick) -> None:
     """Run tasks on the backend (:mod:`.backends`) and append each record as it is done."""
     for record in backend.imap_unordered(run_task, tasks):
@@ -273,8 +251,8 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
     up = up if up is None or isinstance(up, str) else tuple(float(v) for v in up)
     os.makedirs(out_dir, exist_ok=True)
     path = os.path.join(out_dir, 'runs.jsonl')
-    _drop_cut_line(path)
-    records = _read_records(path)
+    drop_cut_line(path)
+    records = read_records(path)
     if fuse < 1 or (fuse > 1 and not (partial and table)):
         raise ValueError('--fuse merges views of a partial scan on a table: add --partial '
                          '--table, and fuse at least 1 view')
@@ -305,7 +283,7 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
     backend = backend or LocalBackend(jobs)
     with open(path, 'a') as out:
         _run_all(tasks_for('hfts', {}) if 'hfts' in methods else [], backend, out, tick)
-        records = _read_records(path)
+        records = read_records(path)
         budgets = {}
         for o in objects:
             for rn in radii:
@@ -315,7 +293,7 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
                 budgets[(o, rn)] = int(np.median(per_round)) if per_round else 300
         _run_all([t for m in methods if m != 'hfts' for t in tasks_for(m, budgets)], backend,
                  out, tick)
-    records = _read_records(path)
+    records = read_records(path)
     # every method with records here, so a baselines run after Algorithm 1's keeps its rows
     present = [m for m in METHODS if any(r['method'] == m for r in records)]
     rows = summarise(records, objects, list(radii), present)

@@ -90,7 +90,7 @@ def sweep(objects, radii, runs: int, out_dir: str, *, levels, shares=(0.0,),
         The evaluation's summary rows, each with ``noise`` (m), ``flying_pixels`` and the
         stable and held counts.
     """
-    from fingertip_grasp_ros.tools import evaluate
+    from fingertip_grasp_ros.tools import evaluate, jsonl_records
 
     rows = []
     for noise in levels:
@@ -101,7 +101,7 @@ def sweep(objects, radii, runs: int, out_dir: str, *, levels, shares=(0.0,),
                                       flying_pixels=flying,
                                       **({'progress': progress} if progress else {}),
                                       **options)
-            records = evaluate._read_records(os.path.join(folder, 'runs.jsonl'))
+            records = jsonl_records.read_records(os.path.join(folder, 'runs.jsonl'))
             for row in level:
                 group = [r for r in records if (r['object'], r['radius'], r['method'])
                          == (row['object'], row['radius'], row['method'])]

@@ -15,7 +15,8 @@ import ray
 
 from fingertip_grasp_ros.tools.backends import LocalBackend, RayBackend, ray_init_options
 from fingertip_grasp_ros.tools.dataset import DatasetSettings, build_dataset, read_object_file
-from fingertip_grasp_ros.tools.evaluate import _read_records, evaluate
+from fingertip_grasp_ros.tools.evaluate import evaluate
+from fingertip_grasp_ros.tools.jsonl_records import read_records
 
 OBJECTS = ['milk_box', 'spatula', 'cylinder']
 SETTINGS = DatasetSettings(grasps=2, max_rounds=8, judges=('stable',))
@@ -103,8 +104,8 @@ def main(out: str) -> None:
     shutil.rmtree(ray_files, ignore_errors=True)  # Ray's temporary folder: its logs and sockets
     report['local_rows'] = dataset_rows(os.path.join(out, 'local'))
     report['ray_rows'] = dataset_rows(os.path.join(out, 'ray'))
-    report['evaluate_local'] = _read_records(os.path.join(out, 'evaluate_local', 'runs.jsonl'))
-    report['evaluate_ray'] = _read_records(os.path.join(out, 'evaluate_ray', 'runs.jsonl'))
+    report['evaluate_local'] = read_records(os.path.join(out, 'evaluate_local', 'runs.jsonl'))
+    report['evaluate_ray'] = read_records(os.path.join(out, 'evaluate_ray', 'runs.jsonl'))
     print(json.dumps(report))
 
 
