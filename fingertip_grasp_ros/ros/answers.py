@@ -9,7 +9,7 @@ import time
 from fingertip_grasp_ros.core.geometry.transform_buffer import (
     ConnectivityError, TransformError, UnknownFrameError)
 from fingertip_grasp_ros.ros.grasp_frames import transformed_grasp
-from fingertip_grasp_ros.ros.scene_report import SceneReport, scene_report, taken_reason
+from fingertip_grasp_ros.core.perception.scene_report import SceneReport, scene_report, taken_reason
 from fingertip_grasp_ros.ros.plan_jobs import (
     CANCELLED, NO_TRANSFORM, OK, SHUTTING_DOWN, Answer, Reply, Waiter, result_reason)
 from fingertip_grasp_ros.ros.stamps import stamp_ns, stamp_text

@@ -24,6 +24,7 @@ from fingertip_grasp_ros.ros.grasp_frames import (  # noqa: F401 - re-exported
     check_finite_grasp, transformed_grasp)
 from fingertip_grasp_ros.core.geometry.rigid import tangent_basis
 from fingertip_grasp_ros.core.grasp.disturbance import GRAVITY
+from fingertip_grasp_ros.core.hand.moveit_grasp import duration_parts
 from fingertip_grasp_ros.core.hand.urdf import UrdfModel
 
 _CONTACT_RGBA = (0.9, 0.1, 0.1, 1.0)
@@ -196,8 +197,8 @@ def joint_trajectory_message(trajectory, header: Header | None = None) -> JointT
     :class:`~fingertip_grasp_ros.core.hand.trajectory.HandTrajectory`, for a hand's
     ``JointTrajectoryController``. The header's stamp is left as given (zero: start now)."""
     def duration(seconds: float) -> Duration:
-        whole = int(math.floor(seconds))
-        return Duration(sec=whole, nanosec=min(int(round((seconds - whole) * 1e9)), 999999999))
+        sec, nanosec = duration_parts(seconds)
+        return Duration(sec=sec, nanosec=nanosec)
     return JointTrajectory(
         header=Header() if header is None else header,
         joint_names=list(trajectory.joint_names),

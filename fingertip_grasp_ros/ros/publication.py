@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from fingertip_grasp_ros.ros.answers import in_frame
 from fingertip_grasp_ros.ros.plan_jobs import Answer, Publication
-from fingertip_grasp_ros.ros.scene_report import scene_report
+from fingertip_grasp_ros.core.perception.scene_report import scene_report
 
 
 def publication_of(answer: Answer, frame: str, transform, friction: float) -> Publication:

@@ -1,4 +1,4 @@
-"""A :class:`~fingertip_grasp_ros.ros.scene_report.SceneReport` as ROS messages: the typed
+"""A :class:`~fingertip_grasp_ros.core.perception.scene_report.SceneReport` as ROS messages: the typed
 ``fingertip_grasp_interfaces/SceneObjects`` and RViz markers of the objects and the plane.
 
 Markers (one DELETEALL first, then): namespace ``objects``, each object's axis-aligned box
@@ -13,7 +13,7 @@ from geometry_msgs.msg import Point, Pose, Quaternion, Vector3
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from fingertip_grasp_ros.ros.scene_report import SceneReport
+from fingertip_grasp_ros.core.perception.scene_report import SceneReport
 
 _TAKEN_RGBA = (0.1, 0.8, 0.2, 0.5)
 _OTHER_RGBA = (0.6, 0.6, 0.6, 0.4)

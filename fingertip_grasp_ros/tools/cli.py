@@ -83,8 +83,11 @@ def _load_manifold(planner) -> None:
 def _command_plan(args) -> int:
     from fingertip_grasp_ros.core.space.fingertip_space import fingertip_radius
     from fingertip_grasp_ros.core.planner import GraspPlanner
+    from fingertip_grasp_ros.tools.moveit_file import moveit_format
     from fingertip_grasp_ros.tools.render import render_grasp, render_trace
 
+    if args.moveit:
+        moveit_format(args.moveit)  # a bad suffix is refused before the plan, not after
     radius = fingertip_radius(args.radius)
     cloud, label = load_source(args)
     config = planner_config(args, grasp_count=args.grasps)
@@ -114,7 +117,8 @@ def _command_plan(args) -> int:
                                 'seed': args.seed,
                                 'target': None if target is None else target.to_dict(),
                                 'approach': None if approach is None else approach.to_dict(),
-                                **result.to_dict()})
+                                **result.to_dict(),
+                                'scene_objects': _scene_objects(result, target, config)})
         print(f'result: {args.json}')
     if args.trace and result.trace:
         os.makedirs(os.path.dirname(os.path.abspath(args.trace)), exist_ok=True)
@@ -122,7 +126,7 @@ def _command_plan(args) -> int:
         print(f'trace: {args.trace}')
     if not result.success:
         print(f'no grasp: {result.reason}', file=sys.stderr)
-        return 1
+        return _write_moveit(args.moveit, result.grasps) or 1
     for rank, grasp in enumerate(result.grasps):
         print(f'grasp {rank + 1}: Q {grasp.quality:.4f}, R {grasp.residual:.3f}, '
               f'{grasp.observed_contacts} of 3 contacts on observed surface, palm at '
@@ -135,6 +139,33 @@ def _command_plan(args) -> int:
                      title=f'{label}: Q {result.grasp.quality:.3f}, {result.rounds} rounds',
                      support=None if plane is None else (plane.normal, plane.offset))
         print(f'picture: {args.image}')
+    return _write_moveit(args.moveit, result.grasps)
+
+
+def _scene_objects(result, target, config) -> dict | None:
+    """The plan's scene as ``SceneObjects``' fields in the cloud's frame (which object was
+    taken and why), or None without one."""
+    from fingertip_grasp_ros.core.perception.scene_report import scene_report, taken_reason
+    if result.scene is None:
+        return None
+    why = taken_reason(result.scene, '' if target is None else target.describe(),
+                       config.target)
+    return scene_report(result.scene, why, result.frame_id).to_dict()
+
+
+def _write_moveit(path, grasps) -> int:
+    """Write ``grasps`` as moveit_msgs/Grasp to ``path`` (none: nothing); 0, or 2 when the
+    file cannot be written (said on stderr; what was printed and written stays)."""
+    from fingertip_grasp_ros.tools.moveit_file import write_moveit_file
+    if not path:
+        return 0
+    try:
+        count = write_moveit_file(path, grasps)
+    except OSError as error:
+        print(f'fingertip-grasp: error: --moveit: cannot write {path}: '
+              f'{error.strerror or error}', file=sys.stderr)
+        return 2
+    print(f'moveit_msgs/Grasp: {path} ({count} grasp{"s" * (count != 1)})')
     return 0
 
 
@@ -232,6 +263,7 @@ def _command_demo(args) -> int:
     args.image = os.path.join(args.out, 'bunny_grasp.png')
     args.trace = os.path.join(args.out, 'bunny_trace.png')
     args.json = os.path.join(args.out, 'bunny_grasp.json')
+    args.moveit = None
     args.max_rounds, args.time_budget, args.grasps, args.friction = 20, 30.0, 1, 0.5
     return _command_plan(args)
 
@@ -272,7 +304,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     plan = commands.add_parser('plan', help='plan a precision grasp')
     add_source_arguments(plan)
-    plan.add_argument('--json', default=None, metavar='PATH', help='write the result as JSON')
+    plan.add_argument('--json', default=None, metavar='PATH',
+                      help='write the result as JSON: each grasp with its hand trajectory and '
+                           'palm path, the scene (plane, objects, which was taken and why)')
+    plan.add_argument('--moveit', default=None, metavar='FILE',
+                      help='write the grasps as moveit_msgs/Grasp: .yaml (as ros2 topic echo '
+                           'prints them) or .json')
     plan.add_argument('--image', default=None, metavar='PATH',
                       help='write a PNG of the hand grasping the object')
     plan.add_argument('--trace', default=None, metavar='PATH',

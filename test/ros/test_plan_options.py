@@ -19,7 +19,7 @@ from fingertip_grasp_ros.ros.options_in_cloud import (
     approach_settings_problem, options_in_cloud)
 from fingertip_grasp_ros.ros.plan_jobs import BAD_REQUEST, NO_TRANSFORM, Refusal
 from fingertip_grasp_ros.ros.plan_options import NO_OPTIONS, options_of_request
-from fingertip_grasp_ros.ros.scene_report import scene_report, taken_reason
+from fingertip_grasp_ros.core.perception.scene_report import scene_report, taken_reason
 
 NONE = (math.nan,) * 3
 SETTINGS = {'approach_frame': '', 'approach_direction': NONE, 'approach_half_angle': 90.0,

@@ -1,8 +1,9 @@
 """What a plan's scene preparation found, in the frame an answer is given in: the support
 plane, each object (centroid, axis-aligned box, size on the plane, points, cut by the image
-border), and which object was taken and why (:class:`SceneReport`, no ROS types; the node
-turns it into ``fingertip_grasp_interfaces/SceneObjects`` and RViz markers,
-:mod:`~fingertip_grasp_ros.ros.scene_messages`).
+border), and which object was taken and why (:class:`SceneReport`, ROS-free). The node turns it
+into ``fingertip_grasp_interfaces/SceneObjects`` and RViz markers
+(``ros/scene_messages.py``); :meth:`SceneReport.to_dict` gives the same fields for JSON
+(``fingertip-grasp plan --json``).
 """
 from __future__ import annotations
 
@@ -29,6 +30,11 @@ class ObjectReport(NamedTuple):
     points: int
     cut_by_border: bool
 
+    def to_dict(self) -> dict:
+        return {'centroid': self.centroid.tolist(), 'box_min': self.box_min.tolist(),
+                'box_max': self.box_max.tolist(), 'size_on_plane': self.size_on_plane.tolist(),
+                'points': int(self.points), 'cut_by_border': bool(self.cut_by_border)}
+
 
 class SceneReport(NamedTuple):
     """A scene in ``frame``: the plane (``plane_normal`` (3,) up, ``plane_offset`` m, or
@@ -45,6 +51,19 @@ class SceneReport(NamedTuple):
     taken_reason: str
     description: str
     warnings: list
+
+    def to_dict(self) -> dict:
+        """JSON-ready, the fields of ``fingertip_grasp_interfaces/SceneObjects`` in its order
+        (``frame_id`` for its header; ``plane_normal`` None without a plane)."""
+        return {'frame_id': self.frame, 'has_plane': self.plane_normal is not None,
+                'plane_normal': (None if self.plane_normal is None
+                                 else np.asarray(self.plane_normal, dtype=float).tolist()),
+                'plane_offset': float(self.plane_offset),
+                'plane_inferred': bool(self.plane_inferred),
+                'plane_points': int(self.plane_points),
+                'objects': [item.to_dict() for item in self.objects],
+                'taken': int(self.taken), 'taken_reason': self.taken_reason,
+                'description': self.description, 'warnings': list(self.warnings)}
 
 
 def taken_reason(scene: Scene, target_text: str, rule: str) -> str:
