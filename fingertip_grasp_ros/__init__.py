@@ -20,6 +20,10 @@ from fingertip_grasp_ros.core.planner_config import PlannerConfig
 from fingertip_grasp_ros.core.planner_results import Grasp, PlanResult
 from fingertip_grasp_ros.core.grasp.tracking import TrackingConfig, TrackingVerdict
 from fingertip_grasp_ros.core.planner_tracking import GraspTracker
+from fingertip_grasp_ros.core.perception.target import ObjectTarget
+from fingertip_grasp_ros.core.perception.scene_report import SceneReport, plan_scene_report
+from fingertip_grasp_ros.core.hand.approach import ApproachConstraint
+from fingertip_grasp_ros.core.hand.moveit_grasp import MoveItGrasp, moveit_grasp, moveit_grasps
 
 __all__ = [
     'PointCloud', 'load_cloud',
@@ -27,4 +31,6 @@ __all__ = [
     'FingertipHierarchy', 'HierarchyConfig', 'build_hierarchy',
     'GraspPlanner', 'PlannerConfig', 'Grasp', 'PlanResult',
     'GraspTracker', 'TrackingConfig', 'TrackingVerdict',
+    'ObjectTarget', 'ApproachConstraint', 'SceneReport', 'plan_scene_report',
+    'MoveItGrasp', 'moveit_grasp', 'moveit_grasps',
 ]

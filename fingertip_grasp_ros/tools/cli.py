@@ -145,12 +145,9 @@ def _command_plan(args) -> int:
 def _scene_objects(result, target, config) -> dict | None:
     """The plan's scene as ``SceneObjects``' fields in the cloud's frame (which object was
     taken and why), or None without one."""
-    from fingertip_grasp_ros.core.perception.scene_report import scene_report, taken_reason
-    if result.scene is None:
-        return None
-    why = taken_reason(result.scene, '' if target is None else target.describe(),
-                       config.target)
-    return scene_report(result.scene, why, result.frame_id).to_dict()
+    from fingertip_grasp_ros.core.perception.scene_report import plan_scene_report
+    report = plan_scene_report(result, target, config.target)
+    return None if report is None else report.to_dict()
 
 
 def _write_moveit(path, grasps) -> int:

@@ -84,3 +84,51 @@ def optical_cloud_message(view, stamp, frame='camera_depth_optical', dense=False
                                  frame)
     message.header.stamp = stamp
     return message
+
+
+def fixed_grasp(squeeze=0.1, up=(0.0, 0.0, 1.0), lift=0.12, frame='world'):
+    """A fixed grasp, execution-ready as the planner makes it (hand trajectory, palm path),
+    joints well inside limits."""
+    from scipy.spatial.transform import Rotation
+    from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES, coupled_joints
+    from fingertip_grasp_ros.core.hand.trajectory import (
+        PREGRASP_DISTANCE, hand_trajectory, palm_path)
+    from fingertip_grasp_ros.core.planner_results import Grasp
+    quat = Rotation.from_euler('xyz', [0.3, -0.2, 1.1]).as_quat()
+    joints = coupled_joints(0.2, [1.2, 1.1, 1.3])
+    preshape = coupled_joints(0.2, [0.9, 0.8, 1.0])
+    position = np.array([0.1, -0.05, 0.4])
+    contacts = np.array([[0.03, 0.01, 0.1], [0.03, -0.01, 0.1], [-0.03, 0.0, 0.1]])
+    return Grasp(JOINT_NAMES, joints, preshape, position, quat, contacts, contacts, contacts,
+                 0.04, 0.1, -0.01, 0.002, frame,
+                 trajectory=hand_trajectory(preshape, joints, squeeze),
+                 palm_path=palm_path(position, quat, np.asarray(up), PREGRASP_DISTANCE, lift))
+
+
+def message_fields(value):
+    """A ROS message as nested dicts of its fields in the message's order (sequences as
+    lists), the layout ``ros2 topic echo`` prints."""
+    if hasattr(value, 'get_fields_and_field_types'):
+        return {name: message_fields(getattr(value, name))
+                for name in value.get_fields_and_field_types()}
+    if isinstance(value, (list, tuple, np.ndarray)) or type(value).__name__ == 'array':
+        return [message_fields(item) for item in value]
+    return value
+
+
+def assert_same_fields(actual, expected, path='', rel=1e-6):
+    """``actual`` and ``expected`` (nested dicts and lists) hold the same keys in the same
+    order and equal values, floats within ``rel`` (float32 fields round)."""
+    import pytest
+    if isinstance(expected, dict):
+        assert isinstance(actual, dict) and list(actual) == list(expected), (path, actual)
+        for key in expected:
+            assert_same_fields(actual[key], expected[key], f'{path}.{key}', rel)
+    elif isinstance(expected, list):
+        assert isinstance(actual, list) and len(actual) == len(expected), (path, actual)
+        for k, (a, e) in enumerate(zip(actual, expected)):
+            assert_same_fields(a, e, f'{path}[{k}]', rel)
+    elif isinstance(expected, float):
+        assert actual == pytest.approx(expected, rel=rel, abs=1e-12), path
+    else:
+        assert actual == expected and type(actual) is type(expected), (path, actual, expected)

@@ -19,16 +19,16 @@ moveit_msgs = pytest.importorskip(
     'scripts/build_interfaces.py --packages moveit_msgs, or source a workspace that has it')
 
 from fingertip_grasp_interfaces.srv import PlanGrasp  # noqa: E402
-from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES, coupled_joints  # noqa: E402
+from fingertip_grasp_ros.core.hand.barrett import JOINT_NAMES  # noqa: E402
 from fingertip_grasp_ros.core.hand.trajectory import (  # noqa: E402
-    FLEXION, PREGRASP_DISTANCE, hand_trajectory, palm_path, squeezed)
-from fingertip_grasp_ros.core.planner_results import Grasp  # noqa: E402
+    FLEXION, PREGRASP_DISTANCE, palm_path, squeezed)
 from fingertip_grasp_ros.ros.moveit_grasp import (  # noqa: E402
     MAX_CONTACT_FORCE, grasp_id, moveit_grasp, moveit_msgs_available)
 from fingertip_grasp_ros.ros.moveit_topic import QOS, TOPIC, MoveItGraspTopic  # noqa: E402
 from fingertip_grasp_ros.ros.planner_node import PlannerNode  # noqa: E402
 
-from node_helpers import PARTIAL_VIEW_PARAMETERS, call_service, optical_cloud_message, wait_for  # noqa: E402,E501
+from node_helpers import (  # noqa: E402
+    PARTIAL_VIEW_PARAMETERS, call_service, fixed_grasp, optical_cloud_message, wait_for)
 
 #: The type hashes of upstream moveit_msgs 2.x (moveit/moveit_msgs, msg/Grasp.msg and
 #: msg/GripperTranslation.msg) as rosidl itself generated them: read from the generated
@@ -57,16 +57,7 @@ def installed_type_hash(name: str) -> str:
 
 @pytest.fixture
 def grasp():
-    """A fixed grasp, execution-ready as the planner makes it, joints well inside limits."""
-    quat = Rotation.from_euler('xyz', [0.3, -0.2, 1.1]).as_quat()
-    joints = coupled_joints(0.2, [1.2, 1.1, 1.3])
-    preshape = coupled_joints(0.2, [0.9, 0.8, 1.0])
-    position = np.array([0.1, -0.05, 0.4])
-    contacts = np.array([[0.03, 0.01, 0.1], [0.03, -0.01, 0.1], [-0.03, 0.0, 0.1]])
-    return Grasp(JOINT_NAMES, joints, preshape, position, quat, contacts, contacts, contacts,
-                 0.04, 0.1, -0.01, 0.002, 'world',
-                 trajectory=hand_trajectory(preshape, joints, SQUEEZE),
-                 palm_path=palm_path(position, quat, UP, PREGRASP_DISTANCE, LIFT))
+    return fixed_grasp(SQUEEZE, UP, LIFT)
 
 
 def seconds(duration) -> float:

@@ -116,3 +116,13 @@ def scene_report(scene: Scene, reason: str, frame: str, transform=None) -> Scene
                        0 if plane is None else int(plane.points), objects,
                        int(scene.target_index) if scene.objects else -1, reason,
                        scene.describe(), list(scene.warnings))
+
+
+def plan_scene_report(result, target=None, rule: str = 'nearest') -> SceneReport | None:
+    """The scene of a plan's ``result`` (a PlanResult) in its cloud's frame, or None when the
+    plan prepared none. ``target`` is the ObjectTarget the plan was asked for (None: none);
+    ``rule`` the planner's ``target`` setting, which chose the object without one."""
+    if result.scene is None:
+        return None
+    why = taken_reason(result.scene, '' if target is None else target.describe(), rule)
+    return scene_report(result.scene, why, result.frame_id)
