@@ -116,39 +116,44 @@ class VisibilityMap:
         axis = axis / np.linalg.norm(axis)
         right, down = tangent_basis(axis)
         self._frame = np.stack([right, down, axis])
+        # The transposed basis in C order: numpy multiplies a frame's (n, 3) points by it some
+        # fifteen times faster than by the view ``_frame.T`` (1.5 against 25 ms for 150 000
+        # points here), to the same bits.
+        self._to_local = np.ascontiguousarray(self._frame.T)
         self._window = None
         if around is not None and len(around):
-            target = (np.asarray(around, float) - self.viewpoint) @ self._frame.T
+            target = (np.asarray(around, float) - self.viewpoint) @ self._to_local
             target = target[target[:, 2] > 1e-6]
             target = target[:, :2] / target[:, 2:3]
             low, high = target.min(axis=0), target.max(axis=0)
             self._window = (low - (high - low), high + (high - low))
-        self._bin_points(self._seen(rays))
+        self._bin_points(*self._seen(rays))
 
-    def _seen(self, rays: np.ndarray) -> np.ndarray:
-        """The rays (n, 3) from the viewpoint in the camera's basis (m, 3): those ahead of
-        it and, with ``around``, inside its window."""
-        local = rays @ self._frame.T
-        local = local[local[:, 2] > 1e-6]
+    def _seen(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The rays (n, 3) from the viewpoint in the camera's basis (m, 3), those ahead of
+        it and, with ``around``, inside its window; and their image coordinates (m, 2)."""
+        local = rays @ self._to_local
+        ahead = local[:, 2] > 1e-6
+        image = local[:, :2] / np.where(ahead, local[:, 2], 1.0)[:, None]
         if self._window is not None:
-            image = local[:, :2] / local[:, 2:3]
-            local = local[np.all((image >= self._window[0]) & (image <= self._window[1]),
-                                 axis=1)]
-        return local
+            inside = (image >= self._window[0]) & (image <= self._window[1])
+            ahead &= inside[:, 0] & inside[:, 1]
+        return local[ahead], image[ahead]
 
     def with_points(self, points: np.ndarray) -> VisibilityMap:
         """This map as if the camera had also seen ``points`` (k, 3): the map of both made
         anew (its bins are the union's), without projecting this map's points again."""
         other = object.__new__(VisibilityMap)
         other.viewpoint, other._frame, other._window = self.viewpoint, self._frame, self._window
-        other._bin_points(np.vstack([self._local, other._seen(
-            np.asarray(points, dtype=float) - self.viewpoint)]))
+        other._to_local = self._to_local
+        local, image = other._seen(np.asarray(points, dtype=float) - self.viewpoint)
+        other._bin_points(np.vstack([self._local, local]), np.vstack([self._image, image]))
         return other
 
-    def _bin_points(self, local: np.ndarray) -> None:
-        """The depth image of ``local`` (m, 3), the camera's basis."""
-        self._local = local
-        image = local[:, :2] / local[:, 2:3]
+    def _bin_points(self, local: np.ndarray, image: np.ndarray) -> None:
+        """The depth image of ``local`` (m, 3), the camera's basis, at its image coordinates
+        ``image`` (m, 2)."""
+        self._local, self._image = local, image
         ranges = np.linalg.norm(local, axis=1)
         # Bins of about two pixels: twice the points' angular spacing, estimated on a random
         # sample (whose spacing is the full set's times the root of the thinning).
@@ -161,16 +166,15 @@ class VisibilityMap:
         cells = np.floor((image - self._low) / self._bin).astype(np.int64)
         self._shape = tuple(column_max(cells) + 1)
         self._depth = np.full(self._shape, np.inf)
-        flat = cells[:, 0] * self._shape[1] + cells[:, 1]
-        order = np.lexsort((ranges, flat))  # by cell, nearest first: each cell's first
-        first = np.r_[True, flat[order][1:] != flat[order][:-1]]
-        self._depth.reshape(-1)[flat[order][first]] = ranges[order][first]
+        # each cell's nearest range (unbuffered, in place: no sort of the frame)
+        np.minimum.at(self._depth.reshape(-1), cells[:, 0] * self._shape[1] + cells[:, 1],
+                      ranges)
 
     def contradicts(self, points: np.ndarray, tolerance: float) -> np.ndarray:
         """Whether each of ``points`` (k, 3) would have been seen in front of the observed
         surface along its ray by more than ``tolerance`` metres, shape (k,); False where the
         camera has no reading there."""
-        local = (np.asarray(points, dtype=float) - self.viewpoint) @ self._frame.T
+        local = (np.asarray(points, dtype=float) - self.viewpoint) @ self._to_local
         ahead = local[:, 2] > 1e-6
         image = local[:, :2] / np.where(ahead, local[:, 2], 1.0)[:, None]
         cells = np.floor((image - self._low) / self._bin).astype(np.int64)
