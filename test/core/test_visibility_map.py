@@ -1,5 +1,5 @@
-"""What the camera saw, as the completion reads it: a point in front of the observed surface
-contradicts the view, one on it or behind it does not."""
+"""What the camera saw, as the completion reads it: a point in front of the observed surface,
+or where the camera has no reading, contradicts the view; one on it or behind it does not."""
 import numpy as np
 import pytest
 
@@ -44,3 +44,7 @@ def test_points_in_front_of_what_was_seen_contradict_it_and_points_behind_do_not
     for change in (0.0, 2 * TOLERANCE):
         assert not np.any(seen.contradicts(along_rays(probes, cloud.viewpoint, change),
                                            TOLERANCE))
+    if window:
+        # Beside the window the map has no reading: nothing seen in front, so seen there.
+        aside = target + 3 * np.ptp(target, axis=0) * [1.0, 0.0, 0.0]
+        assert np.all(seen.contradicts(aside, TOLERANCE))

@@ -14,9 +14,10 @@ jbohg/mirror_objects; Schiebener et al.'s heuristic completion from symmetry and
 2. *Evidence.* The observed points are mirrored about each plane and checked against what the
    camera saw (:class:`VisibilityMap`, built from the whole frame, the table included): a
    mirrored point that would be visible in front of an observed surface (the object's or the
-   table's, by more than ``visibility_tolerance``) is evidence against the plane; one hidden
-   behind an observed surface, or where the camera has no reading, is allowed. A plane's score
-   is the share of mirrored points that contradict the view.
+   table's, by more than ``visibility_tolerance``) is evidence against the plane, and so is one
+   where the camera has no reading (its ray met nothing, or it falls outside the part of the
+   view kept); one hidden behind an observed surface is allowed. A plane's score is the share
+   of mirrored points that contradict the view.
    For each normal the offset is searched coarsely, then finely (a fifth of the step) around
    the best. Too near the camera, the far ends of the observed surface mirror in front of it;
    too far, the mirrored far side shows past the object's outline against the table.
@@ -172,8 +173,8 @@ class VisibilityMap:
 
     def contradicts(self, points: np.ndarray, tolerance: float) -> np.ndarray:
         """Whether each of ``points`` (k, 3) would have been seen in front of the observed
-        surface along its ray by more than ``tolerance`` metres, shape (k,); False where the
-        camera has no reading there."""
+        surface along its ray by more than ``tolerance`` metres, shape (k,); True where the
+        camera has no reading there (nothing seen in front of it), or behind the camera."""
         local = (np.asarray(points, dtype=float) - self.viewpoint) @ self._to_local
         ahead = local[:, 2] > 1e-6
         image = local[:, :2] / np.where(ahead, local[:, 2], 1.0)[:, None]
