@@ -30,6 +30,7 @@ from fingertip_grasp_ros.core.geometry.pixel_grid import (
 from fingertip_grasp_ros.core.geometry.surface import reconstruct_surface
 from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
 from fingertip_grasp_ros.core.perception.completion import Completion, CompletionConfig
+from fingertip_grasp_ros.core.perception.neighbour_shadow import neighbour_shadows, shadow_cloud
 from fingertip_grasp_ros.core.perception.one_view import complete_view
 from fingertip_grasp_ros.core.perception.scene import Scene, SceneConfig
 from fingertip_grasp_ros.core.perception.support import prepare_supported_scene
@@ -225,15 +226,25 @@ def prepare_cloud(cloud: PointCloud, settings: PreparationSettings, key: str,
 
 
 def _with_obstacles(working: PointCloud, scene: Scene, radius: float) -> PointCloud:
-    """``working`` (the target, with normals) and the scene's obstacle points (their normals
-    estimated towards the same viewpoint), in one cloud for the collision surface."""
+    """``working`` (the target, with normals) and the scene's obstacles, in one cloud for the
+    collision surface: each neighbour's seen points and the boundary of the space behind them
+    (:mod:`~fingertip_grasp_ros.core.perception.neighbour_shadow`) when the scene has a seen
+    table, a viewpoint and the neighbours told apart; their seen points alone otherwise
+    (normals estimated towards the same viewpoint)."""
     if len(scene.obstacles) == 0:
         return working
-    others = voxel_downsample(PointCloud(scene.obstacles, viewpoint=working.viewpoint,
-                                         frame_id=working.frame_id), WORKING_VOXEL)
-    if len(others) < 3:
+    others = None
+    if (scene.plane is not None and not scene.plane.inferred and working.viewpoint is not None
+            and scene.obstacle_labels is not None):
+        others = shadow_cloud(neighbour_shadows(scene.obstacles, scene.obstacle_labels,
+                                                scene.plane, working.viewpoint, radius / 2,
+                                                WORKING_VOXEL))
+    else:
+        others = voxel_downsample(PointCloud(scene.obstacles, viewpoint=working.viewpoint,
+                                             frame_id=working.frame_id), WORKING_VOXEL)
+        others = estimate_normals(others, radius=radius / 2) if len(others) >= 3 else None
+    if others is None or len(others) < 3:
         return working
-    others = estimate_normals(others, radius=radius / 2)
     return PointCloud(np.vstack([working.points, others.points]),
                       np.vstack([working.normals, others.normals]),
                       viewpoint=working.viewpoint, frame_id=working.frame_id)

@@ -212,6 +212,8 @@ class Scene:
         How the support was had when the cloud shows no table, or why there is none.
     target_note : str
         Why a requested target got no object (:mod:`~fingertip_grasp_ros.core.perception.target`).
+    obstacle_labels : ndarray of int, shape (m,), optional
+        The index in ``objects`` of the object each obstacle point is of (None: not known).
     """
 
     target: PointCloud | None
@@ -223,6 +225,7 @@ class Scene:
     up: object = None
     support_note: str = ''
     target_note: str = ''
+    obstacle_labels: np.ndarray | None = None
 
     def describe(self) -> str:
         """One line: the plane, the objects, which one was taken."""
@@ -382,11 +385,13 @@ def prepare_scene(cloud: PointCloud, config: SceneConfig = SceneConfig(),
     warnings = _warnings(cloud, members[target], objects[target], config)
     others = np.concatenate([m for k, m in enumerate(members) if k != target] or
                             [np.zeros(0, dtype=int)])
-    near = others[np.linalg.norm(cloud.points[others] - objects[target].centroid, axis=1)
-                  <= config.obstacle_radius]
+    owners = np.concatenate([np.full(len(m), k) for k, m in enumerate(members) if k != target]
+                            or [np.zeros(0, dtype=int)])
+    near = np.linalg.norm(cloud.points[others] - objects[target].centroid, axis=1) \
+        <= config.obstacle_radius
     _log.debug('scene: %d objects, target %d', len(objects), target)
-    return Scene(cloud.subset(members[target]), cloud.points[near], plane, objects, target,
-                 warnings)
+    return Scene(cloud.subset(members[target]), cloud.points[others[near]], plane, objects,
+                 target, warnings, obstacle_labels=owners[near])
 
 
 def _summary(points: np.ndarray, plane: SupportPlane, cut: bool) -> SceneObject:
