@@ -273,3 +273,45 @@ def test_starts_whose_descents_land_on_the_same_hand_are_closed_once(manifold):
     assert len(closed) == 3 and len(descents) > 3
     for i, first in enumerate(closed):
         assert all(not same_pose(first, second) for second in closed[i + 1:])
+
+
+def test_a_finger_that_closes_onto_a_neighbour_stops_there_and_the_grasp_is_refused(
+        stored_grasps):
+    """A stored grasp of the milk box closes with every pad on it. A neighbour's box (its
+    shadow in the collision surface) standing in finger 1's way, 2 cm out from its contact:
+    the finger stops on the neighbour, the others still on the box, and the checks refuse it
+    as a touch of another object, not of the target."""
+    from fingertip_grasp_ros.core.geometry.mesh import TriangleMesh, make_box
+    from fingertip_grasp_ros.core.hand.pybullet_hand import BarrettHand
+    grasp = stored_grasps['milk_box'][0]
+    mesh = load_object('milk_box')
+    cloud = scan_object(mesh)
+    target = SurfaceNormals(cloud.points, cloud.normals)
+
+    def closed_on(collision):
+        hand.load_object(collision)
+        hand.set_pose(grasp.position, grasp.quat_xyzw)
+        hand.set_joint_positions(grasp.preshape_positions)
+        touches = hand.close_until_contact(step=RealizationConfig().close_step)
+        contacts = np.array([np.full(3, np.nan) if t is None else t.position for t in touches])
+        touching = ~np.isnan(contacts[:, 0])
+        outward = np.full((3, 3), np.nan)
+        outward[touching] = target(contacts[touching])
+        checks = GraspChecks(hand, target, np.zeros(3), 0.5, 0.1, 8, RealizationConfig())
+        return contacts, checks.verdict(contacts, outward)
+
+    with BarrettHand() as hand:
+        alone, _ = closed_on(mesh)
+        assert np.all(np.isfinite(alone))
+        assert np.all(target.distance(alone) < 0.005)
+        out = target(alone[:1])[0]
+        box = make_box((0.012, 0.03, 0.03))
+        turn = Rotation.align_vectors([out], [[1.0, 0.0, 0.0]])[0].as_matrix()
+        neighbour = box.transformed(turn, alone[0] + 0.02 * out)
+        beside = TriangleMesh(np.vstack([mesh.vertices, neighbour.vertices]),
+                              np.vstack([mesh.triangles, neighbour.triangles + len(mesh.vertices)]))
+        contacts, verdict = closed_on(beside)
+    assert np.linalg.norm(contacts[0] - alone[0]) > 0.01  # stopped short, on the neighbour
+    assert not verdict.passed
+    assert verdict.reason.startswith('on the target: finger 1 touches another object'), \
+        verdict.reason

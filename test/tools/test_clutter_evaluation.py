@@ -61,6 +61,37 @@ def test_a_point_on_the_second_object_gets_a_grasp_of_the_second_object(manifold
     assert found.count(True) >= 1, found
 
 
+def test_planned_hands_keep_off_the_true_meshes_of_neighbours_3_to_4_cm_away(manifold):
+    """A prism with the milk box 3.1 cm and the bunny 3.6 cm from it, each asked for in turn:
+    every grasp planned, executed among all three true meshes, keeps every link off the
+    neighbours (none within 0.5 mm, none inside) at the pre-shape and closed, and its
+    fingertips on the object asked for. The neighbours' far sides are not in the frame."""
+    from scipy.spatial.transform import Rotation
+    layout = clutter_layout(['prism', 'milk_box', 'bunny'], np.random.default_rng(4),
+                            max_gap=0.04)
+    view = ClutterScene(layout).view(rng=np.random.default_rng(1))
+    rotation, origin = view.camera_pose
+    judged = []
+    with ClutterJudge([o.mesh for o in layout.objects]) as judge, \
+            GraspPlanner(PlannerConfig(max_rounds=20, time_budget=120),
+                         manifold=manifold) as planner:
+        for index, placed in enumerate(layout.objects):
+            target = ObjectTarget(point=tuple(view.object_points(index).mean(axis=0)))
+            result = planner.plan(view.cloud, seed=0, target=target)
+            for grasp in result.grasps:
+                quat = (Rotation.from_matrix(rotation) * Rotation.from_quat(grasp.quat_xyzw)
+                        ).as_quat()
+                verdict = judge.judge(index, grasp.joint_positions,
+                                      rotation @ grasp.position + origin, quat,
+                                      preshape_positions=grasp.preshape_positions)
+                judged.append(placed.name)
+                assert not verdict.wrong_object_touched, (placed.name, verdict.touched)
+                assert not verdict.neighbour_hit, (placed.name, verdict.hit)
+                assert verdict.fingertips_on_others == 0, placed.name
+    if not judged:
+        pytest.skip('no object of the layout got a grasp in 20 rounds: no hand to check')
+
+
 def test_a_point_far_from_every_object_gets_no_object_and_the_distance(manifold,
                                                                        clutter_frame):
     layout, view = clutter_frame

@@ -64,7 +64,7 @@ class NeighbourShadow:
     cap: float
     boundary: PointCloud
 
-    def contains(self, points, tolerance: float = 0.003) -> np.ndarray:
+    def contains(self, points, tolerance: float = 0.002) -> np.ndarray:
         """Whether each of ``points`` (n, 3, the cloud's frame) lies in the shadow volume:
         on the ray of a seen point (within ``tolerance`` metres across it, at the seen
         point's range), behind that point, above the support and before the back cap (each
