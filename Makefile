@@ -75,6 +75,7 @@ bench: $(STAMP)
 	$(PY) bench/reachability_bench.py
 	$(PY) bench/planner_bench.py --profile
 	$(PY) bench/scene_bench.py
+	$(PY) bench/completion_bench.py
 	$(PY) bench/node_latency_bench.py
 	$(PY) bench/typed_latency_bench.py
 	$(PY) bench/cloud_transport_bench.py
