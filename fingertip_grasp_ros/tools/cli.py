@@ -19,6 +19,7 @@ from fingertip_grasp_ros.tools.planner_options import add_planner_arguments, pla
 from fingertip_grasp_ros.tools.request_options import (
     add_request_arguments, request_approach, request_target)
 from fingertip_grasp_ros.tools.replay_cli import add_replay_command
+from fingertip_grasp_ros.tools.view_sets import add_view_set_argument
 from fingertip_grasp_ros.tools.sources import (
     add_noise_argument, add_source_arguments, add_up_argument, add_view_argument,
     describe_view, load_source, noise_of)
@@ -220,7 +221,8 @@ def _command_evaluate(args) -> int:
                   time_budget=args.time_budget, table=args.table, fuse=args.fuse,
                   completion=args.completion, protocol=args.protocol,
                   physics=args.physics, settings=_settings(args.set),
-                  segmented=args.segmented, up=args.up, execute=args.execute)
+                  segmented=args.segmented, up=args.up, execute=args.execute,
+                  views=args.views)
     if len(levels) * len(shares) > 1:  # one evaluation per level, one table of them all
         return noise_sweep.print_sweep(objects, radii, args.runs, args.out, levels, shares,
                                        common)
@@ -354,6 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluation.add_argument('--fuse', type=int, default=1, metavar='K',
                             help='with --partial --table: merge K views evenly round the object')
     add_view_argument(evaluation)
+    add_view_set_argument(evaluation)
     backends.add_backend_arguments(evaluation)
     evaluation.add_argument('--seed', type=int, default=0)
     evaluation.add_argument('--out', default='out/evaluation', help='results folder (resumes)')

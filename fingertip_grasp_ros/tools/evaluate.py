@@ -29,6 +29,7 @@ from fingertip_grasp_ros.tools.engines import engines_of
 from fingertip_grasp_ros.tools.evaluation_tables import (  # noqa: F401 (their old home)
     COLUMNS, markdown_table, summarise, write_tables)
 from fingertip_grasp_ros.tools.jsonl_records import drop_cut_line, read_records
+from fingertip_grasp_ros.tools.view_sets import view_set, write_view_tables
 
 METHODS = ('hfts', 'flat', 'random')
 TOLERANCE_SAMPLES = 100
@@ -59,10 +60,11 @@ class Task:
     segmented: bool = False  # only the object's pixels of the table frame (no table)
     up: object = None  # a segmented view's up: None (estimated), 'truth' or (x, y, z)
     execute: str = 'joints'  # the hold test closes by the drive, or plays the trajectory
+    views: str | None = None  # the view set (tools/view_sets.py) ``view`` is one of
 
     @property
     def key(self) -> tuple:
-        return (self.object, self.radius_name, self.method, self.run)
+        return (self.object, self.radius_name, self.method, self.run, self.view)
 
 
 _WORKER = {}
@@ -131,7 +133,8 @@ def run_task(task: Task) -> dict:
               'rounds': result.rounds, 'time': time.perf_counter() - started,
               'evaluations': result.evaluations, 'budget': task.budget,
               'reason': result.reason, 'stable': False, 'held': False,
-              'partial': task.partial, 'view': task.view, 'noise': task.noise,
+              'partial': task.partial, 'view': task.view, 'views': task.views,
+              'noise': task.noise,
               'table': task.table, 'fuse': task.fuse, 'completion': result.completion,
               'execute': task.execute,
               'flying_pixels': task.flying_pixels,
@@ -207,11 +210,20 @@ def _refuse_other_scans(records, path: str, asked: dict) -> None:
                              'resume with those settings or choose another --out')
 
 
+def _refuse_other_views(records, path: str, views) -> None:
+    """A resumed evaluation must plan from the views the recorded runs planned from."""
+    for record in records:
+        view = None if record.get('view') is None else tuple(record['view'])
+        if view not in views:
+            raise ValueError(f'{path} holds runs from the view {view}, not one of {views}: '
+                             'resume with that view (set) or choose another --out')
+
+
 def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partial=False,
              view=None, noise=0.0, jobs=1, seed=0, friction=0.5, max_rounds=20,
              time_budget=10.0, table=False, fuse=1, completion='mirror', protocol=False,
              settings=(), backend=None, physics='pybullet', flying_pixels=0.0,
-             segmented=False, up=None, execute='joints',
+             segmented=False, up=None, execute='joints', views=None,
              progress=lambda done, total: None) -> list[dict]:
     """Run (or resume) the evaluation; returns the summary rows.
 
@@ -223,7 +235,10 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
     ``segmented`` keeps only the object's pixels of each table frame (camera frame), with
     ``up`` None (estimated), 'truth' (the table's) or (x, y, z) in the camera frame.
     ``execute`` is how the hold test closes the hand: 'joints' (the finger drive closes on
-    its own) or 'trajectory' (the grasp's hand trajectory played as a controller plays it)."""
+    its own) or 'trajectory' (the grasp's hand trajectory played as a controller plays it).
+    ``views`` ('AxE', :mod:`.view_sets`) runs every object ``runs`` times from each view of the
+    set (with ``partial``) and also writes ``views.md`` and ``views.csv``: a row per view, and
+    per object the average over the views and its worst view."""
     from fingertip_grasp_ros.core.space.fingertip_space import fingertip_radius
     from fingertip_grasp_ros.tools.backends import LocalBackend
     from fingertip_grasp_ros.sim.objects import object_mesh
@@ -245,6 +260,10 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
     if view is not None and not partial:
         raise ValueError('--view chooses the camera of a single view: add --partial')
     view = None if view is None else tuple(float(angle) for angle in view)
+    if views is not None and (view is not None or not partial or fuse != 1):
+        raise ValueError('--views plans on one view at a time from each of the set: add '
+                         '--partial, and drop --view and --fuse')
+    chosen = [view] if views is None else view_set(views)
     if up is not None and not segmented:
         raise ValueError('--up is a segmented view\'s: add --segmented')
     partial, table = partial or segmented, table or segmented
@@ -260,19 +279,24 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
         raise ValueError('--flying-pixels applies to the tabletop frames: add --table')
     if not 0 <= flying_pixels <= 1:
         raise ValueError(f'--flying-pixels is a share in [0, 1], got {flying_pixels}')
-    _refuse_other_scans(records, path, {
-        'partial': partial, 'view': None if view is None else list(view), 'noise': noise,
-        'table': table, 'fuse': fuse, 'flying_pixels': flying_pixels,
-        'segmented': segmented, 'execute': execute})
-    done = {(r['object'], r['radius'], r['method'], r['run']) for r in records}
-    total = len(objects) * len(radii) * len(methods) * runs
+    asked = {'partial': partial, 'noise': noise, 'table': table, 'fuse': fuse,
+             'flying_pixels': flying_pixels, 'segmented': segmented, 'execute': execute,
+             'views': views}
+    if views is None:
+        asked['view'] = None if view is None else list(view)
+    _refuse_other_scans(records, path, asked)
+    _refuse_other_views(records, path, chosen)
+    done = {(r['object'], r['radius'], r['method'], r['run'],
+             None if r.get('view') is None else tuple(r['view'])) for r in records}
+    total = len(objects) * len(radii) * len(methods) * runs * len(chosen)
 
     def tasks_for(method, budgets):
-        return [Task(o, rn, r, method, k, seed, partial, view, noise, friction, max_rounds,
+        # view by view, so that one view's runs follow each other
+        return [Task(o, rn, r, method, k, seed, partial, v, noise, friction, max_rounds,
                      time_budget, budgets.get((o, rn), 0), table, fuse, completion, protocol,
-                     tuple(settings), physics, flying_pixels, segmented, up, execute)
-                for o in objects for rn, r in radii.items() for k in range(runs)
-                if (o, rn, method, k) not in done]
+                     tuple(settings), physics, flying_pixels, segmented, up, execute, views)
+                for o in objects for rn, r in radii.items() for v in chosen
+                for k in range(runs) if (o, rn, method, k, v) not in done]
 
     count = [len(done)]
 
@@ -298,6 +322,8 @@ def evaluate(objects, radii, runs: int, out_dir: str, *, methods=METHODS, partia
     present = [m for m in METHODS if any(r['method'] == m for r in records)]
     rows = summarise(records, objects, list(radii), present)
     write_tables(rows, out_dir)
+    if views is not None:
+        write_view_tables(records, out_dir)
     return rows
 
 
