@@ -37,6 +37,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.ndimage import minimum_filter
 from scipy.spatial import ConvexHull, cKDTree
 
 from fingertip_grasp_ros.core.geometry.cloud import PointCloud, voxel_downsample
@@ -50,6 +51,11 @@ _SEARCH_POINTS = 600
 #: A plane's normal must be within 60 degrees of the horizontal view direction (its cosine at
 #: least this): only then does the mirror carry the seen side to the unseen one.
 _MIN_FACING = 0.5
+#: A bin of the visibility map without a reading takes the nearest reading within this many
+#: bins (about two pixels each): the holes a depth camera leaves at grazing rays beside a
+#: silhouette and in an edge's shadow are a few pixels wide, and what lies behind the
+#: surface beside them stays hidden. Farther from any reading the camera saw past everything.
+_HOLE_BINS = 3
 
 
 @dataclass(frozen=True)
@@ -170,11 +176,16 @@ class VisibilityMap:
         # each cell's nearest range (unbuffered, in place: no sort of the frame)
         np.minimum.at(self._depth.reshape(-1), cells[:, 0] * self._shape[1] + cells[:, 1],
                       ranges)
+        near = minimum_filter(self._depth, size=2 * _HOLE_BINS + 1, mode='constant',
+                              cval=np.inf)
+        self._depth = np.where(np.isfinite(self._depth), self._depth, near)
 
     def contradicts(self, points: np.ndarray, tolerance: float) -> np.ndarray:
         """Whether each of ``points`` (k, 3) would have been seen in front of the observed
-        surface along its ray by more than ``tolerance`` metres, shape (k,); True where the
-        camera has no reading there (nothing seen in front of it), or behind the camera."""
+        surface along its ray by more than ``tolerance`` metres, shape (k,). In a hole of the
+        view (a bin without a reading, within :data:`_HOLE_BINS` of one) the nearest reading
+        around stands for the surface; True where the camera read nothing nearer (it saw past
+        everything there), or behind the camera."""
         local = (np.asarray(points, dtype=float) - self.viewpoint) @ self._to_local
         ahead = local[:, 2] > 1e-6
         image = local[:, :2] / np.where(ahead, local[:, 2], 1.0)[:, None]
