@@ -30,7 +30,8 @@ with its name:
 ``hypotheses``
     with shape completion, it is force closure on every other kept hypothesis of the hidden
     side too: each contact taken to that hypothesis's nearest surface point (within
-    :data:`HYPOTHESIS_REACH`, where a closing finger would meet it instead) with its normal;
+    :data:`HYPOTHESIS_REACH`, where a closing finger would meet it instead) with its normal,
+    or left as it is where that hypothesis has a hole (nothing of it on the finger's way);
 ``balance``
     the hand's own closing torques leave the object balanced to within ``max_unbalanced``
     times its weight (:func:`~fingertip_grasp_ros.core.grasp.equilibrium.barrett_equilibrium`,
@@ -246,7 +247,7 @@ class GraspChecks:
 
     def _hypotheses(self, contacts, outward, measures) -> str:
         for number, alternative in enumerate(self.alternatives, start=2):
-            moved = alternative.moved(contacts)
+            moved = alternative.moved(contacts, outward, HYPOTHESIS_REACH)
             if np.any(moved.distance > HYPOTHESIS_REACH):
                 return (f'a contact has no surface within {HYPOTHESIS_REACH * 1000:g} mm if '
                         f'the hidden side is as completion hypothesis {number} says')
@@ -269,7 +270,7 @@ class GraspChecks:
 
     def _hold_on_each_hypothesis(self, contacts, outward, measures) -> str:
         for number, alternative in enumerate(self.alternatives, start=2):
-            moved = alternative.moved(contacts)
+            moved = alternative.moved(contacts, outward, HYPOTHESIS_REACH)
             unbalanced, resistance = self.hold(moved.points, moved.outward, alternative.centre,
                                                alternative.mass)
             why = self._unbalanced_reason(unbalanced) or self._unresisted_reason(resistance)
