@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from fingertip_grasp_ros.core.geometry.cloud import (
-    MAX_OBJECT_EXTENT, PointCloud, estimate_normals, voxel_downsample)
+    MAX_OBJECT_EXTENT, MIN_OBJECT_EXTENT, PointCloud, estimate_normals, voxel_downsample)
 from fingertip_grasp_ros.core.geometry.depth_image import (
     CleanedDepth, DepthCleanupConfig, clean_depth)
 from fingertip_grasp_ros.core.geometry.pixel_grid import (
@@ -30,7 +30,8 @@ from fingertip_grasp_ros.core.geometry.pixel_grid import (
 from fingertip_grasp_ros.core.geometry.surface import reconstruct_surface
 from fingertip_grasp_ros.core.grasp.surface_normals import SurfaceNormals
 from fingertip_grasp_ros.core.perception.completion import Completion, CompletionConfig
-from fingertip_grasp_ros.core.perception.neighbour_shadow import neighbour_shadows, shadow_cloud
+from fingertip_grasp_ros.core.perception.neighbour_shadow import (
+    Boundary, neighbour_shadows, shadow_boundary)
 from fingertip_grasp_ros.core.perception.one_view import complete_view
 from fingertip_grasp_ros.core.perception.scene import Scene, SceneConfig
 from fingertip_grasp_ros.core.perception.support import prepare_supported_scene
@@ -231,20 +232,19 @@ def _with_obstacles(working: PointCloud, scene: Scene, radius: float) -> PointCl
     (:mod:`~fingertip_grasp_ros.core.perception.neighbour_shadow`) when the scene has a seen
     table, a viewpoint and the neighbours told apart; their seen points alone otherwise
     (normals estimated towards the same viewpoint)."""
-    if len(scene.obstacles) == 0:
-        return working
-    others = None
+    obstacles = scene.obstacles
+    if len(obstacles) < 3 or float(np.max(np.ptp(obstacles, axis=0))) < MIN_OBJECT_EXTENT:
+        return working  # no neighbour, or a sliver of one: nothing to reconstruct
     if (scene.plane is not None and not scene.plane.inferred and working.viewpoint is not None
             and scene.obstacle_labels is not None):
-        others = shadow_cloud(neighbour_shadows(scene.obstacles, scene.obstacle_labels,
-                                                scene.plane, working.viewpoint, radius / 2,
-                                                WORKING_VOXEL))
+        others = shadow_boundary(neighbour_shadows(obstacles, scene.obstacle_labels,
+                                                   scene.plane, working.viewpoint, radius / 2,
+                                                   WORKING_VOXEL))
     else:
-        others = voxel_downsample(PointCloud(scene.obstacles, viewpoint=working.viewpoint,
-                                             frame_id=working.frame_id), WORKING_VOXEL)
-        others = estimate_normals(others, radius=radius / 2) if len(others) >= 3 else None
-    if others is None or len(others) < 3:
-        return working
+        seen = estimate_normals(voxel_downsample(
+            PointCloud(obstacles, viewpoint=working.viewpoint, frame_id=working.frame_id),
+            WORKING_VOXEL), radius=radius / 2)
+        others = Boundary(seen.points, seen.normals)
     return PointCloud(np.vstack([working.points, others.points]),
                       np.vstack([working.normals, others.normals]),
                       viewpoint=working.viewpoint, frame_id=working.frame_id)

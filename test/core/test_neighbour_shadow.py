@@ -100,3 +100,32 @@ def test_bad_neighbour_input_is_refused(close_frame):
         neighbour_shadows(scene.obstacles, scene.obstacle_labels[:-1], *args)
     with pytest.raises(ValueError, match='viewpoint'):
         neighbour_shadows(scene.obstacles, scene.obstacle_labels, scene.plane, [0, 0], 0.005)
+
+
+def test_a_sliver_of_a_neighbour_keeps_its_seen_points_facing_the_camera(close_frame):
+    """A neighbour less than 1 cm across (the edge of one mostly hidden behind the target)
+    has no shadow, its points stay obstacles with normals towards the camera, and the
+    collision cloud of a scene whose only obstacle is such a sliver is the target's."""
+    from dataclasses import replace
+
+    from fingertip_grasp_ros.core.planner_preparation import _with_obstacles
+    _, view, target = close_frame
+    scene = prepare_scene(view.cloud, target=target)
+    corner = scene.obstacles[0]
+    sliver = corner + np.random.default_rng(0).uniform(-0.003, 0.003, (12, 3))
+    points = np.vstack([scene.obstacles, sliver])
+    labels = np.r_[scene.obstacle_labels, np.full(len(sliver), 99)]
+    shadows = neighbour_shadows(points, labels, scene.plane, view.cloud.viewpoint, 0.005)
+    assert len(shadows) == 3
+    small = [s for s in shadows if len(s.seen) == len(sliver)]
+    assert len(small) == 1 and small[0].back is None
+    np.testing.assert_allclose(small[0].boundary.points, sliver)
+    towards = view.cloud.viewpoint - sliver
+    assert np.all(np.einsum('ij,ij->i', small[0].boundary.normals, towards) > 0)
+    working = scene.target
+    from fingertip_grasp_ros.core.geometry.cloud import estimate_normals
+    working = estimate_normals(working, radius=0.005)
+    alone = _with_obstacles(working, replace(scene, obstacles=sliver,
+                                             obstacle_labels=np.zeros(len(sliver), int)),
+                            0.01)
+    assert len(alone) == len(working)

@@ -15,17 +15,20 @@ silhouette's rays and the bottom on the support, with outward normals) goes into
 surface and the palm's obstacle points, so the pre-shape and the closing fingers keep off it:
 a finger that closes onto it stops on it, off the target, and realisation refuses that grasp.
 
-A neighbour seen from straight above, or by fewer than :data:`MIN_POINTS` points, keeps its
-seen points only.
+A neighbour seen from straight above, by fewer than :data:`MIN_POINTS` points, or less than
+a centimetre across (a sliver at the image's edge, or of one mostly behind the target) keeps
+its seen points only, with normals towards the camera.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy.spatial import cKDTree
 
-from fingertip_grasp_ros.core.geometry.cloud import PointCloud, estimate_normals, voxel_downsample
+from fingertip_grasp_ros.core.geometry.cloud import (
+    MIN_OBJECT_EXTENT, PointCloud, estimate_normals, voxel_downsample)
 from fingertip_grasp_ros.core.perception.scene import SupportPlane
 from fingertip_grasp_ros.core.perception.shadow_completion import complete_by_shadow
 
@@ -34,6 +37,20 @@ from fingertip_grasp_ros.core.perception.shadow_completion import complete_by_sh
 MAX_DEPTH = 0.2
 #: Fewer seen points than this make no shadow (noise, or a sliver at the image's edge).
 MIN_POINTS = 10
+
+
+class Boundary(NamedTuple):
+    """Points on a volume's boundary and their outward normals, the cloud's frame.
+
+    Attributes
+    ----------
+    points : ndarray, shape (b, 3)
+    normals : ndarray, shape (b, 3)
+        Unit, outward.
+    """
+
+    points: np.ndarray
+    normals: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,9 +69,9 @@ class NeighbourShadow:
         down, whose shadow is not bounded here.
     cap : float
         The back cap: points with ``x . back`` above it (m) are behind the neighbour.
-    boundary : PointCloud
-        The volume's boundary with outward normals: seen points first (``observed``), then
-        the inferred back, sides and bottom.
+    boundary : Boundary
+        The volume's boundary with outward normals: seen points first, then the inferred
+        back, sides and bottom.
     """
 
     seen: np.ndarray
@@ -62,7 +79,7 @@ class NeighbourShadow:
     plane: SupportPlane
     back: np.ndarray | None
     cap: float
-    boundary: PointCloud
+    boundary: Boundary
 
     def contains(self, points, tolerance: float = 0.002) -> np.ndarray:
         """Whether each of ``points`` (n, 3, the cloud's frame) lies in the shadow volume:
@@ -114,7 +131,7 @@ def neighbour_shadows(points, labels, plane: SupportPlane, viewpoint, normal_rad
     Returns
     -------
     list of NeighbourShadow
-        One per neighbour with at least :data:`MIN_POINTS` seen points after thinning.
+        One per neighbour.
 
     Raises
     ------
@@ -133,10 +150,14 @@ def neighbour_shadows(points, labels, plane: SupportPlane, viewpoint, normal_rad
         raise ValueError(f'the viewpoint must be (3,), got shape {viewpoint.shape}')
     shadows = []
     for label in np.unique(labels):
-        seen = voxel_downsample(PointCloud(points[labels == label], viewpoint=viewpoint),
-                                spacing)
-        if len(seen) < MIN_POINTS:
+        own = points[labels == label]
+        if len(own) < MIN_POINTS or float(np.max(np.ptp(own, axis=0))) < MIN_OBJECT_EXTENT:
+            towards_camera = viewpoint - own
+            towards_camera /= np.linalg.norm(towards_camera, axis=1, keepdims=True)
+            shadows.append(NeighbourShadow(own, viewpoint, plane, None, np.inf,
+                                           Boundary(own, towards_camera)))
             continue
+        seen = voxel_downsample(PointCloud(own, viewpoint=viewpoint), spacing)
         seen = estimate_normals(seen, radius=normal_radius)
         shadows.append(_shadow(seen, plane, viewpoint, fill_spacing))
     return shadows
@@ -149,14 +170,13 @@ def _shadow(seen: PointCloud, plane: SupportPlane, viewpoint: np.ndarray,
     hypothesis = None if back is None else complete_by_shadow(seen, plane, viewpoint,
                                                               fill_spacing)
     if hypothesis is None:
-        boundary = PointCloud(seen.points, seen.normals, viewpoint=viewpoint,
-                              observed=np.ones(len(seen), bool))
-        return NeighbourShadow(seen.points, viewpoint, plane, None, np.inf, boundary)
-    boundary = hypothesis.cloud
+        return NeighbourShadow(seen.points, viewpoint, plane, None, np.inf,
+                               Boundary(seen.points, seen.normals))
+    filled = hypothesis.cloud
     # the shadow's own bound may reach farther than any graspable object is deep
-    keep = boundary.points @ back <= cap + 1e-9
-    boundary = boundary.subset(np.flatnonzero(keep))
-    return NeighbourShadow(seen.points, viewpoint, plane, back, cap, boundary)
+    keep = filled.points @ back <= cap + 1e-9
+    return NeighbourShadow(seen.points, viewpoint, plane, back, cap,
+                           Boundary(filled.points[keep], filled.normals[keep]))
 
 
 def _back_cap(points: np.ndarray, plane: SupportPlane, viewpoint: np.ndarray):
@@ -176,12 +196,9 @@ def _back_cap(points: np.ndarray, plane: SupportPlane, viewpoint: np.ndarray):
     return back, float(along.min()) + min(depth, MAX_DEPTH)
 
 
-def shadow_cloud(shadows: list[NeighbourShadow]) -> PointCloud | None:
-    """The boundaries of ``shadows`` in one cloud (points and outward normals), None for
-    none."""
+def shadow_boundary(shadows: list[NeighbourShadow]) -> Boundary:
+    """The boundaries of ``shadows`` together (no points for none)."""
     if not shadows:
-        return None
-    first = shadows[0].boundary
-    return PointCloud(np.vstack([s.boundary.points for s in shadows]),
-                      np.vstack([s.boundary.normals for s in shadows]),
-                      viewpoint=first.viewpoint)
+        return Boundary(np.zeros((0, 3)), np.zeros((0, 3)))
+    return Boundary(np.vstack([s.boundary.points for s in shadows]),
+                    np.vstack([s.boundary.normals for s in shadows]))
