@@ -229,7 +229,7 @@ class GraspPlanner:
         stop = StopCheck(deadline, cancel)
         objective = GraspObjective(hierarchy, self.manifold, config.stage(SearchConfig),
                                    prepared.obstacle_points, scene.plane, config.table_margin,
-                                   stop, approach)
+                                   stop, approach, config.preshape_opening)
         completion = prepared.completion
         result.completion = completion.method
         alternatives = [ShapeHypothesis.of(h.cloud.points, h.cloud.normals, h.kind,
@@ -355,7 +355,7 @@ class GraspPlanner:
             tried.add(outcome.cells)
             if outcome.evaluation.below_support > 0:  # refused before any realisation
                 result.round_reasons.append(
-                    f'the hand would come from below the table (its palm '
+                    f'the hand would reach below the table (its palm or a distal link '
                     f'{outcome.evaluation.below_support * 1000:.0f} mm too low)')
                 result.trace = outcome.trace
                 continue

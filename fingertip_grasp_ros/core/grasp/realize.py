@@ -212,6 +212,8 @@ class Realizer:
         the object (and is inside the approach constraint), nearest first, as
         :class:`Start`."""
         manifold = self.manifold
+        # what blocked the starts, for the round's reason
+        self._blocked = {'the object': 0, 'the table': 0}
         for index in samples:
             actuated = manifold.joints(index)
             position, rotation = self.descent.align(contacts, normals,
@@ -225,6 +227,10 @@ class Realizer:
             if self._palm_clear():
                 yield Start(HandPose(position, rotation, actuated),
                             manifold.config.contact_frames_in_pads(manifold.tips[index]))
+                continue
+            self._blocked['the object'] += bool(self.hand.object_contacts(0.0,
+                                                                          self._palm_links))
+            self._blocked['the table'] += bool(self.hand.support_contacts())
 
     def realize(self, contacts, normals, first_sample: int | None = None) -> Realization:
         """Realise contact hypothesis C* (see the module docstring).
@@ -266,9 +272,10 @@ class Realizer:
                 break
         if not failures:
             within = '' if self.approach is None else f' within {self.approach.describe()}'
+            hit = ' or '.join(name for name, count in self._blocked.items() if count) or \
+                'the object'
             return self._failure(f'none of the {len(samples)} nearest hand configurations '
-                                 f'aligns{within} without the palm or inner links hitting the '
-                                 'object')
+                                 f'aligns{within} without the hand hitting {hit}')
         return failures[0]
 
     def _modes_first(self, samples) -> list[int]:

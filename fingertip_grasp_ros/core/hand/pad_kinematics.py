@@ -113,6 +113,34 @@ class PadKinematics:
         normal_jacobian = np.einsum('sfc,sfd->fcd', normal_rates, self._dof_weights)
         return positions, normals, position_jacobian, normal_jacobian
 
+    def link_points(self, actuated, points) -> np.ndarray:
+        """Points fixed to the pad links, in the hand frame, for many configurations at once.
+
+        Parameters
+        ----------
+        actuated : array-like, shape (K, 4)
+            ``(spread, flex_1, flex_2, flex_3)`` per configuration, radians.
+        points : array-like, shape (3, P, 3)
+            P points per finger, in its pad link's frame.
+
+        Returns
+        -------
+        ndarray, shape (K, 3, P, 3)
+            ``[configuration, finger, point, coordinate]``, hand frame.
+        """
+        actuated = np.asarray(actuated, dtype=float).reshape(-1, 4)
+        points = np.asarray(points, dtype=float)
+        angles = self._ratios * actuated[:, self._dofs]                    # (K, step, finger)
+        sin, cos = np.sin(angles)[..., None, None], np.cos(angles)[..., None, None]
+        turns = np.eye(3) + sin * self._skew + (1.0 - cos) * self._skew_squared
+        rotation = np.broadcast_to(np.eye(3), (len(actuated), 3, 3, 3))
+        translation = np.zeros((len(actuated), 3, 3))
+        for step in range(angles.shape[1]):
+            translation = translation + np.einsum('kfij,fj->kfi', rotation,
+                                                  self._origin_translations[step])
+            rotation = rotation @ self._origin_rotations[step] @ turns[:, step]
+        return translation[:, :, None, :] + np.einsum('kfij,fpj->kfpi', rotation, points)
+
     def joint_jacobians(self, joint_positions, points):
         """The Jacobian of points fixed to the distal links in each URDF joint, at any joint
         values (the distal joints need not follow the coupling: after breakaway they do not).

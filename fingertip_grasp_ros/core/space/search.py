@@ -29,6 +29,7 @@ import numpy as np
 
 from fingertip_grasp_ros.core.hand.approach import ApproachConstraint
 from fingertip_grasp_ros.core.hand.clearance import align_pads, palm_height, palm_intrusion
+from fingertip_grasp_ros.core.hand.finger_corners import finger_corners, lowest_corner_height
 from fingertip_grasp_ros.core.space.hierarchy import FingertipHierarchy
 from fingertip_grasp_ros.core.grasp.quality import (
     DEGENERATE_TOLERANCE, contact_wrenches, quality_of_wrenches, quality_upper_bound)
@@ -131,11 +132,16 @@ class GraspObjective:
     obstacle_points : array-like, shape (n, 3), optional
         Object points for the palm clearance, object frame; the fingertip units by default.
     support : SupportPlane, optional
-        The table: a sample whose palm region would reach below ``support_margin`` above it
-        costs as a palm intrusion of that depth (so the search prefers hands from above), and
-        the planner refuses a hypothesis that still needs one before realising it.
+        The table: a sample whose palm region, or a distal link (closed on the contacts or
+        pre-shaped, :mod:`~fingertip_grasp_ros.core.hand.finger_corners`), would reach below
+        ``support_margin`` above it costs as a palm intrusion of that depth (so the search
+        prefers hands from above), and the planner refuses a hypothesis that still needs one
+        before realising it.
     support_margin : float
         Metres the hand keeps above the support plane.
+    preshape_opening : float, optional
+        Radians the fingers open to pre-shape (the realisation's): with a support, the distal
+        links are checked pre-shaped too. None: the palm region only.
     stop : StopCheck, optional
         Checked every :data:`~fingertip_grasp_ros.core.stopping.CHECK_EVERY` evaluations, so
         a search stops within a few milliseconds of its plan's deadline or cancel.
@@ -148,13 +154,16 @@ class GraspObjective:
     def __init__(self, hierarchy: FingertipHierarchy, manifold: ReachabilityManifold,
                  config: SearchConfig = SearchConfig(), obstacle_points=None, support=None,
                  support_margin: float = 0.0, stop: StopCheck | None = None,
-                 approach: ApproachConstraint | None = None):
+                 approach: ApproachConstraint | None = None,
+                 preshape_opening: float | None = None):
         self.stop = stop
         self.approach = approach if approach is not None and approach.active else None
         self.hierarchy = hierarchy
         self.manifold = manifold
         self.config = config
         self.support, self.support_margin = support, float(support_margin)
+        self._corners = (None if support is None or preshape_opening is None else
+                         finger_corners(manifold, preshape_opening))
         self.obstacle_points = np.asarray(
             hierarchy.space.positions if obstacle_points is None else obstacle_points, float)
         self.torque_scale = max(hierarchy.space.object_radius, 1e-3)
@@ -233,9 +242,14 @@ class GraspObjective:
                 intrusion = palm_intrusion(self.obstacle_points, rotations,
                                            translations).reshape(count, -1)
             if self.support is not None:
-                below = np.maximum(self.support_margin - palm_height(
-                    self.support.normal, self.support.offset, rotations, translations),
-                    0.0).reshape(count, -1)
+                height = palm_height(self.support.normal, self.support.offset, rotations,
+                                     translations)
+                if self._corners is not None:
+                    corners = self._corners[self.manifold.configurations[samples.reshape(-1)]]
+                    height = np.minimum(height, lowest_corner_height(
+                        corners, self.support.normal, self.support.offset, rotations,
+                        translations))
+                below = np.maximum(self.support_margin - height, 0.0).reshape(count, -1)
             if self.approach is not None:
                 outside = self.approach.violation(rotations, translations,
                                                   self.torque_scale).reshape(count, -1)
