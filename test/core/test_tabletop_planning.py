@@ -88,5 +88,5 @@ def test_hands_from_below_the_table_are_refused_before_realisation(milk_box_clou
         planner._prepared = replace(prepared, scene=replace(prepared.scene, plane=ceiling))
         result = planner.plan(milk_box_cloud, rng=np.random.default_rng(0))
     assert not result.success and result.rounds == 5
-    assert all('from below the table' in reason for reason in result.round_reasons)
+    assert all('would reach below the table' in reason for reason in result.round_reasons)
     assert result.times['realization'] == 0.0
