@@ -17,7 +17,8 @@ a finger that closes onto it stops on it, off the target, and realisation refuse
 
 A neighbour seen from straight above, by fewer than :data:`MIN_POINTS` points, or less than
 a centimetre across (a sliver at the image's edge, or of one mostly behind the target) keeps
-its seen points only, with normals towards the camera.
+its seen points only, with normals towards the camera; so does one whose shadow cannot be
+closed on the support (its lowest seen band under a centimetre across).
 """
 from __future__ import annotations
 
@@ -167,8 +168,12 @@ def _shadow(seen: PointCloud, plane: SupportPlane, viewpoint: np.ndarray,
             fill_spacing: float) -> NeighbourShadow:
     """The shadow of one neighbour's seen points (with normals towards the camera)."""
     back, cap = _back_cap(seen.points, plane, viewpoint)
-    hypothesis = None if back is None else complete_by_shadow(seen, plane, viewpoint,
-                                                              fill_spacing)
+    hypothesis = None
+    if back is not None:
+        try:
+            hypothesis = complete_by_shadow(seen, plane, viewpoint, fill_spacing)
+        except ValueError:  # its lowest band, to close on the support, is under 1 cm across
+            hypothesis = None
     if hypothesis is None:
         return NeighbourShadow(seen.points, viewpoint, plane, None, np.inf,
                                Boundary(seen.points, seen.normals))
