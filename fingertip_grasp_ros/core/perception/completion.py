@@ -40,7 +40,7 @@ import numpy as np
 from scipy.ndimage import minimum_filter
 from scipy.spatial import ConvexHull, cKDTree
 
-from fingertip_grasp_ros.core.geometry.cloud import PointCloud, voxel_downsample
+from fingertip_grasp_ros.core.geometry.cloud import MIN_OBJECT_EXTENT, PointCloud, voxel_downsample
 from fingertip_grasp_ros.core.geometry.columns import column_max, column_min
 from fingertip_grasp_ros.core.geometry.rigid import tangent_basis
 from fingertip_grasp_ros.core.perception.scene import SupportPlane
@@ -420,11 +420,16 @@ def _sides_to_table(points: np.ndarray, normals: np.ndarray, plane: SupportPlane
     band = heights < heights.min() + 0.015
     if not np.any(band) or heights.min() <= spacing:
         return np.zeros((0, 3)), np.zeros((0, 3))
-    source = voxel_downsample(PointCloud(points[band], normals[band]), spacing)
-    horizontal = source.normals - np.outer(source.normals @ plane.normal, plane.normal)
+    band_points, band_normals = points[band], normals[band]
+    if np.ptp(band_points, axis=0).max() >= MIN_OBJECT_EXTENT:
+        thinned = voxel_downsample(PointCloud(band_points, band_normals), spacing)
+        band_points, band_normals = thinned.points, thinned.normals
+    # else a band under a centimetre (a stray low point, a sliver's foot) is too small to be
+    # a cloud of its own and too small to need thinning: it is extended as it is
+    horizontal = band_normals - np.outer(band_normals @ plane.normal, plane.normal)
     length = np.linalg.norm(horizontal, axis=1)
     keep = length > 0.3  # only side walls, not the underside of an overhang
-    source_points, horizontal = source.points[keep], horizontal[keep] / length[keep, None]
+    source_points, horizontal = band_points[keep], horizontal[keep] / length[keep, None]
     drops = np.arange(spacing, heights.min() + 1e-9, spacing)
     if len(drops) == 0 or len(source_points) == 0:
         return np.zeros((0, 3)), np.zeros((0, 3))
