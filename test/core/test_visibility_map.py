@@ -48,3 +48,21 @@ def test_points_in_front_of_what_was_seen_contradict_it_and_points_behind_do_not
         # Beside the window the map has no reading: nothing seen in front, so seen there.
         aside = target + 3 * np.ptp(target, axis=0) * [1.0, 0.0, 0.0]
         assert np.all(seen.contradicts(aside, TOLERANCE))
+
+
+def test_a_hole_closed_in_by_readings_hides_what_is_behind_it_but_past_an_outline_is_seen():
+    # A plate 0.5 m in front of the camera, seen on a 1 mm grid, with a 3 mm hole in it and
+    # nothing read beside its right edge, as in a segmented view; a second patch well to the
+    # right keeps that empty strip inside the map.
+    grid = np.arange(-0.05, 0.05 + 1e-9, 0.001)
+    x, y = np.meshgrid(grid, grid)
+    plate = np.column_stack([x.ravel(), y.ravel(), np.full(x.size, 0.5)])
+    in_hole = np.all(np.abs(plate[:, :2]) < 0.0015, axis=1)
+    patch = plate[np.all(np.abs(plate[:, :2]) < 0.01, axis=1)] + [0.1, 0.0, 0.0]
+    seen = VisibilityMap(np.vstack([plate[~in_hole], patch]), np.zeros(3),
+                         np.array([0.0, 0.0, 1.0]))
+    assert not seen.contradicts(np.array([[0.0, 0.0, 0.6]]), TOLERANCE)[0]
+    # Two bins (about 4 mm at the plate) past its edge, behind its depth: nothing hid it, so
+    # the camera would have seen it there.
+    past_edge = np.array([[0.054, 0.0, 0.5]]) * 1.2
+    assert seen.contradicts(past_edge, TOLERANCE)[0]

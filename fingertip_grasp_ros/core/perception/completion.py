@@ -37,7 +37,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.ndimage import minimum_filter
+from scipy.ndimage import binary_closing, minimum_filter
 from scipy.spatial import ConvexHull, cKDTree
 
 from fingertip_grasp_ros.core.geometry.cloud import MIN_OBJECT_EXTENT, PointCloud, voxel_downsample
@@ -51,10 +51,10 @@ _SEARCH_POINTS = 600
 #: A plane's normal must be within 60 degrees of the horizontal view direction (its cosine at
 #: least this): only then does the mirror carry the seen side to the unseen one.
 _MIN_FACING = 0.5
-#: A bin of the visibility map without a reading takes the nearest reading within this many
-#: bins (about two pixels each): the holes a depth camera leaves at grazing rays beside a
-#: silhouette and in an edge's shadow are a few pixels wide, and what lies behind the
-#: surface beside them stays hidden. Farther from any reading the camera saw past everything.
+#: A bin of the visibility map without a reading, closed in by readings within this many bins
+#: (about two pixels each), takes the nearest of them: the holes a depth camera leaves at
+#: grazing rays beside a silhouette and in an edge's shadow are a few pixels wide, and what
+#: lies behind the surface beside them stays hidden. Elsewhere the camera saw past everything.
 _HOLE_BINS = 3
 
 
@@ -176,16 +176,23 @@ class VisibilityMap:
         # each cell's nearest range (unbuffered, in place: no sort of the frame)
         np.minimum.at(self._depth.reshape(-1), cells[:, 0] * self._shape[1] + cells[:, 1],
                       ranges)
-        near = minimum_filter(self._depth, size=2 * _HOLE_BINS + 1, mode='constant',
-                              cval=np.inf)
-        self._depth = np.where(np.isfinite(self._depth), self._depth, near)
+        # A hole is a bin without a reading that readings close in (a morphological closing):
+        # between a silhouette and the table behind it, or inside a surface. Past an outline
+        # with nothing read beyond it (a segmented view's edge) the bins stay empty, so a
+        # mirror image there still contradicts the view.
+        seen = np.isfinite(self._depth)
+        window = np.ones((2 * _HOLE_BINS + 1,) * 2, dtype=bool)
+        hole = binary_closing(seen, structure=window) & ~seen
+        if np.any(hole):
+            near = minimum_filter(self._depth, footprint=window, mode='constant', cval=np.inf)
+            self._depth[hole] = near[hole]
 
     def contradicts(self, points: np.ndarray, tolerance: float) -> np.ndarray:
         """Whether each of ``points`` (k, 3) would have been seen in front of the observed
         surface along its ray by more than ``tolerance`` metres, shape (k,). In a hole of the
-        view (a bin without a reading, within :data:`_HOLE_BINS` of one) the nearest reading
-        around stands for the surface; True where the camera read nothing nearer (it saw past
-        everything there), or behind the camera."""
+        view (a bin without a reading that readings close in, within :data:`_HOLE_BINS`) the
+        nearest reading around stands for the surface; True where the camera read nothing
+        nearer (it saw past everything there), or behind the camera."""
         local = (np.asarray(points, dtype=float) - self.viewpoint) @ self._to_local
         ahead = local[:, 2] > 1e-6
         image = local[:, :2] / np.where(ahead, local[:, 2], 1.0)[:, None]
