@@ -1,11 +1,19 @@
 """Shared fixtures: seeded generators, synthetic surfaces with known geometry, and the stored
 grasps the physics tests run on."""
 import json
+import signal
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
 import pytest
+
+# A shell without job control starts a background job (the suite run as `make test &`, under
+# nohup or a CI runner's script) with Ctrl-C ignored, and every command a test starts would
+# inherit that; the tests that press Ctrl-C on a command need it to start as a terminal's
+# foreground job does, with Ctrl-C's default action (a Python handler is reset on exec).
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 class StoredGrasp(NamedTuple):
