@@ -133,9 +133,9 @@ def test_a_sliver_of_a_neighbour_keeps_its_seen_points_facing_the_camera(close_f
 
 def test_a_neighbour_whose_lowest_band_is_under_a_centimetre_still_gives_a_plan_its_cloud():
     """The cylinder asked for among a mug and a prism (the evaluation's 3-object layout 6):
-    one neighbour's seen points are over a centimetre across, its lowest band is not, so its
-    shadow cannot be closed on the table; it keeps its seen points and the cloud is
-    prepared, the neighbours' obstacles in it."""
+    one neighbour's seen points are over a centimetre across, its lowest band is not; its
+    shadow is closed on the table from that band as it is, and the cloud is prepared, the
+    neighbours' obstacles in it."""
     layout = clutter_layout(['cylinder', 'mug', 'prism'], np.random.default_rng([0, 6]))
     view = ClutterScene(layout).view(noise_std=0.001, rng=np.random.default_rng([0, 6, 1]))
     target = ObjectTarget(point=tuple(view.object_points(0).mean(axis=0)))

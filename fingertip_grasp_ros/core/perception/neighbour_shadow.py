@@ -17,8 +17,7 @@ a finger that closes onto it stops on it, off the target, and realisation refuse
 
 A neighbour seen from straight above, by fewer than :data:`MIN_POINTS` points, or less than
 a centimetre across (a sliver at the image's edge, or of one mostly behind the target) keeps
-its seen points only, with normals towards the camera; so does one whose shadow cannot be
-closed on the support (its lowest seen band under a centimetre across).
+its seen points only, with normals towards the camera.
 """
 from __future__ import annotations
 
@@ -31,7 +30,8 @@ from scipy.spatial import cKDTree
 from fingertip_grasp_ros.core.geometry.cloud import (
     MIN_OBJECT_EXTENT, PointCloud, estimate_normals, voxel_downsample)
 from fingertip_grasp_ros.core.perception.scene import SupportPlane
-from fingertip_grasp_ros.core.perception.shadow_completion import complete_by_shadow
+from fingertip_grasp_ros.core.perception.shadow_completion import (
+    complete_by_shadow, depth_bound)
 
 #: The deepest (m) a neighbour's shadow is taken to reach behind its front: the largest object
 #: a Barrett hand grasps is about as deep.
@@ -170,10 +170,7 @@ def _shadow(seen: PointCloud, plane: SupportPlane, viewpoint: np.ndarray,
     back, cap = _back_cap(seen.points, plane, viewpoint)
     hypothesis = None
     if back is not None:
-        try:
-            hypothesis = complete_by_shadow(seen, plane, viewpoint, fill_spacing)
-        except ValueError:  # its lowest band, to close on the support, is under 1 cm across
-            hypothesis = None
+        hypothesis = complete_by_shadow(seen, plane, viewpoint, fill_spacing)
     if hypothesis is None:
         return NeighbourShadow(seen.points, viewpoint, plane, None, np.inf,
                                Boundary(seen.points, seen.normals))
@@ -188,17 +185,13 @@ def _back_cap(points: np.ndarray, plane: SupportPlane, viewpoint: np.ndarray):
     """The horizontal view direction (unit, away from the camera) over ``points`` (k, 3) and
     the back cap along it (the front plus the depth bound, at most :data:`MAX_DEPTH`), as the
     shadow completion places it; (None, inf) for a view straight down."""
-    up = plane.normal
     rays = points - viewpoint
     rays /= np.linalg.norm(rays, axis=1, keepdims=True)
-    mean = rays.mean(axis=0)
-    across_view = mean - (mean @ up) * up
-    if np.linalg.norm(across_view) < 1e-3:
+    bound = depth_bound(points, rays, plane.normal)
+    if bound is None:
         return None, np.inf
-    back = across_view / np.linalg.norm(across_view)
-    along = points @ back
-    depth = max(float(np.ptp(points @ np.cross(up, back))), float(np.ptp(along)))
-    return back, float(along.min()) + min(depth, MAX_DEPTH)
+    back, front, depth = bound
+    return back, front + min(depth, MAX_DEPTH)
 
 
 def shadow_boundary(shadows: list[NeighbourShadow]) -> Boundary:

@@ -70,14 +70,11 @@ def complete_by_shadow(observed: PointCloud, plane: SupportPlane, viewpoint,
     points, normals = observed.points, observed.normals
     rays = points - viewpoint
     rays /= np.linalg.norm(rays, axis=1, keepdims=True)
-    across_view = rays.mean(axis=0) - (rays.mean(axis=0) @ up) * up
-    if np.linalg.norm(across_view) < 1e-3:
+    bound = depth_bound(points, rays, up)
+    if bound is None:
         return None
-    back = across_view / np.linalg.norm(across_view)  # horizontal, away from the camera
-    side = np.cross(up, back)
-    along = points @ back
-    depth = max(float(np.ptp(points @ side)), float(np.ptp(along)))
-    cap = float(along.min()) + depth
+    back, front, depth = bound
+    cap = front + depth
     ends, on_cap = _ray_ends(points, rays, plane, back, cap)
     sample = ends[_thinned(ends[on_cap], fill_spacing)] if np.any(on_cap) else np.zeros((0, 3))
     sides, side_normals = _silhouette_sides(points, normals, rays, viewpoint, plane, back,
@@ -94,6 +91,21 @@ def complete_by_shadow(observed: PointCloud, plane: SupportPlane, viewpoint,
                        view_axis=observed.view_axis,
                        observed=np.r_[np.ones(len(points), bool), np.zeros(len(extra), bool)])
     return ShadowHypothesis(depth, 0.0, cloud)
+
+
+def depth_bound(points: np.ndarray, rays: np.ndarray, up: np.ndarray):
+    """The horizontal view direction over ``points`` (k, 3) seen along the unit ``rays``
+    (k, 3) (unit, away from the camera), the points' front along it (m) and the depth bound
+    behind the front (m): the larger of their extent across the view and along it. None for
+    a view straight down (no horizontal view direction)."""
+    mean = rays.mean(axis=0)
+    across_view = mean - (mean @ up) * up
+    if np.linalg.norm(across_view) < 1e-3:
+        return None
+    back = across_view / np.linalg.norm(across_view)
+    along = points @ back
+    depth = max(float(np.ptp(points @ np.cross(up, back))), float(np.ptp(along)))
+    return back, float(along.min()), depth
 
 
 def _thinned(points: np.ndarray, spacing: float) -> np.ndarray:
