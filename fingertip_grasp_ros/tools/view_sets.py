@@ -18,7 +18,7 @@ import re
 
 import numpy as np
 
-from fingertip_grasp_ros.tools.intervals import wilson_interval
+from fingertip_grasp_ros.tools.intervals import percent_with_interval as _cell
 
 #: The elevations (degrees above the table) a view set spreads over.
 LOW_ELEVATION_DEG = 25.0
@@ -53,10 +53,6 @@ def view_set(text: str) -> list[tuple[float, float]]:
 
 def _share(group, key) -> tuple[int, int]:
     return int(sum(bool(r.get(key)) for r in group)), len(group)
-
-
-def _cell(passed: int, n: int) -> str:
-    return f'{100 * passed / n:.0f} ({wilson_interval(passed, n).percent()})'
 
 
 def view_rows(records) -> list[dict]:
