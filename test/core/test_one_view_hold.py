@@ -57,7 +57,9 @@ class _Hold:
 @pytest.mark.parametrize('name, alternatives', [('bunny', False), ('random_63', True)])
 def test_every_one_view_grasp_holds_under_every_kept_hypothesis(name, alternatives, manifold):
     scene = TabletopScene(load_object(name))
-    config = PlannerConfig(max_rounds=20, time_budget=300)
+    # 40 rounds, as the evaluations plan: on some CPUs' float kernels random_63's views with
+    # two hypotheses find their grasp after round 20 (rounds 26 and 33 under Sandybridge's)
+    config = PlannerConfig(max_rounds=40, time_budget=300)
     planned = checked_on_another = 0
     with GraspPlanner(config, manifold=manifold) as planner:
         for seed in SEEDS:
